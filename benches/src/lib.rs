@@ -1,0 +1,1 @@
+//! Seeded input generators for embroider's criterion benches.

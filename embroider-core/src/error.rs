@@ -1,0 +1,106 @@
+//! The error type of `embroider-core`.
+
+/// What can go wrong in the core: invalid outlines and invalid parameters.
+///
+/// Messages are lowercase, carry coordinates in design millimetres and have no final period,
+/// so a caller can prefix them ("region-3: outline crosses itself at ...").
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The outline has fewer than three distinct vertices.
+    #[error("outline has {count} distinct vertices; a region needs at least 3")]
+    TooFewVertices {
+        /// Number of distinct vertices found.
+        count: usize,
+    },
+    /// A vertex coordinate is NaN or infinite.
+    #[error("outline vertex {index} is not a finite point ({x}, {y})")]
+    NonFinite {
+        /// Index of the vertex.
+        index: usize,
+        /// Its x coordinate.
+        x: f64,
+        /// Its y coordinate.
+        y: f64,
+    },
+    /// Two consecutive vertices coincide (the last and the first count as consecutive).
+    #[error("outline vertex {index} repeats the previous vertex at ({x:.3}, {y:.3}) mm")]
+    RepeatedVertex {
+        /// Index of the repeated vertex.
+        index: usize,
+        /// Its x coordinate.
+        x: f64,
+        /// Its y coordinate.
+        y: f64,
+    },
+    /// The outline encloses no area (all vertices on a line, or a sliver thinner than the
+    /// numerical tolerance).
+    #[error("outline encloses no area ({area:.3e} mm^2)")]
+    ZeroArea {
+        /// The signed shoelace area found.
+        area: f64,
+    },
+    /// Two edges of the outline cross or touch.
+    #[error("outline crosses itself at ({x:.3}, {y:.3}) mm (edges {first} and {second})")]
+    SelfIntersection {
+        /// Index of the first edge (from vertex `first` to `first + 1`).
+        first: usize,
+        /// Index of the second edge.
+        second: usize,
+        /// x of a point the two edges share.
+        x: f64,
+        /// y of a point the two edges share.
+        y: f64,
+    },
+    /// A parameter is NaN, infinite, zero or negative where it must be positive, or out of
+    /// its range.
+    #[error("parameter {name} = {value} is invalid: {reason}")]
+    InvalidParameter {
+        /// The parameter's field name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// What the value must be.
+        reason: &'static str,
+    },
+    /// A sparse linear solve failed.
+    #[error("linear solve failed: {reason}")]
+    Solver {
+        /// Why.
+        reason: &'static str,
+    },
+    /// A parameter lies outside its allowed range.
+    #[error("parameter {name} = {value} is outside [{lo}, {hi}]")]
+    OutOfRange {
+        /// The parameter's field name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// Smallest allowed value.
+        lo: f64,
+        /// Largest allowed value.
+        hi: f64,
+    },
+}
+
+/// Checks that a parameter is finite and strictly positive.
+pub fn require_positive(name: &'static str, value: f64) -> Result<(), Error> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            reason: "must be a finite number above zero",
+        })
+    }
+}
+
+/// Checks that a parameter is finite and within `[lo, hi]`.
+pub fn require_range(name: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), Error> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(Error::OutOfRange { name, value, lo, hi })
+    }
+}

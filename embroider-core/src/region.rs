@@ -1,0 +1,732 @@
+//! Simple polygons with the queries the engine needs: containment, distance, closest point,
+//! outward normal, arclength and segment crossing, all backed by a uniform edge grid.
+
+use crate::error::Error;
+use crate::geom::{BBox, Point, Vector, closest_on_segment, cross, orient, pt};
+
+/// A point on the outline of a [`Region`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutlinePoint {
+    /// The point itself.
+    pub point: Point,
+    /// Index of the edge holding it (from vertex `edge` to `edge + 1`, wrapping).
+    pub edge: usize,
+    /// Parameter along that edge, in `[0, 1]`.
+    pub t: f64,
+    /// Arclength from vertex 0, in mm, in `[0, perimeter)`.
+    pub s: f64,
+    /// Distance from the query point, in mm (0 for arclength lookups).
+    pub distance: f64,
+}
+
+/// Where a segment first meets the outline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutlineHit {
+    /// Parameter along the query segment, in `[0, 1]`.
+    pub t: f64,
+    /// The point on the outline.
+    pub at: OutlinePoint,
+}
+
+/// A simple polygon in design millimetres: the outline of one region to embroider.
+///
+/// Invariants, established by [`Region::new`]: at least 3 vertices, all finite, no two
+/// consecutive vertices equal (the last and first included), non-zero area, no two edges that
+/// cross or touch except neighbours at their shared vertex, and the vertices ordered so the
+/// shoelace area is positive. With y down that is clockwise on screen; the outward normal of
+/// the edge `a -> b` is `(b - a)` turned by -90 degrees, `(dy, -dx) / |b - a|`.
+#[derive(Debug, Clone)]
+pub struct Region {
+    vertices: Vec<Point>,
+    /// `cum[i]` is the arclength at vertex `i`; `cum[n]` the perimeter.
+    cum: Vec<f64>,
+    area: f64,
+    bbox: BBox,
+    /// Distances below this count as "on the outline" (relative to the region's size).
+    eps: f64,
+    grid: EdgeGrid,
+}
+
+impl Region {
+    /// Validates an outline and builds its spatial index.
+    ///
+    /// The outline is implicitly closed: do not repeat the first vertex at the end.
+    pub fn new(vertices: Vec<Point>) -> Result<Region, Error> {
+        for (index, p) in vertices.iter().enumerate() {
+            if !p.x.is_finite() || !p.y.is_finite() {
+                return Err(Error::NonFinite {
+                    index,
+                    x: p.x,
+                    y: p.y,
+                });
+            }
+        }
+        let n = vertices.len();
+        let mut distinct: Vec<Point> = vertices.clone();
+        distinct.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        distinct.dedup();
+        if distinct.len() < 3 {
+            return Err(Error::TooFewVertices {
+                count: distinct.len(),
+            });
+        }
+        for i in 0..n {
+            let prev = vertices[(i + n - 1) % n];
+            if vertices[i] == prev {
+                return Err(Error::RepeatedVertex {
+                    index: i,
+                    x: prev.x,
+                    y: prev.y,
+                });
+            }
+        }
+        let area = shoelace(&vertices);
+        let bbox = BBox::from_points(&vertices).expect("at least 3 vertices");
+        let scale = bbox.longest_side();
+        if !(area.abs() > 1e-10 * scale * scale) {
+            // A bow-tie's lobes cancel out: name the crossing rather than the area, unless
+            // the outline is flat (every vertex on one line), where "no area" says it best.
+            if !collinear(&vertices, 1e-10 * scale) {
+                find_self_intersection(&vertices)?;
+            }
+            return Err(Error::ZeroArea { area });
+        }
+        let mut vertices = vertices;
+        if area < 0.0 {
+            // Keep vertex 0 first so error messages and arclengths refer to the user's vertex.
+            vertices[1..].reverse();
+        }
+        find_self_intersection(&vertices)?;
+        let mut cum = Vec::with_capacity(n + 1);
+        let mut acc = 0.0;
+        cum.push(0.0);
+        for i in 0..n {
+            acc += (vertices[(i + 1) % n] - vertices[i]).norm();
+            cum.push(acc);
+        }
+        let eps = 1e-9 * (1.0 + scale);
+        let grid = EdgeGrid::build(&vertices, bbox);
+        Ok(Region {
+            vertices,
+            cum,
+            area: area.abs(),
+            bbox,
+            eps,
+            grid,
+        })
+    }
+
+    /// The vertices, positively oriented (see the type's documentation).
+    pub fn vertices(&self) -> &[Point] {
+        &self.vertices
+    }
+
+    /// Number of vertices (and of edges).
+    pub fn len(&self) -> usize {
+        self.vertices.len()
+    }
+
+    /// Always false: a region has at least three vertices. Present for API symmetry.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Edge `i` as `(start, end)`, wrapping at the last vertex.
+    pub fn edge(&self, i: usize) -> (Point, Point) {
+        let n = self.vertices.len();
+        (self.vertices[i % n], self.vertices[(i + 1) % n])
+    }
+
+    /// All edges, in order.
+    pub fn edges(&self) -> impl Iterator<Item = (Point, Point)> + '_ {
+        (0..self.vertices.len()).map(|i| self.edge(i))
+    }
+
+    /// The enclosed area in mm^2 (positive).
+    pub fn area(&self) -> f64 {
+        self.area
+    }
+
+    /// The bounding box.
+    pub fn bbox(&self) -> BBox {
+        self.bbox
+    }
+
+    /// The outline's length in mm.
+    pub fn perimeter(&self) -> f64 {
+        self.cum[self.vertices.len()]
+    }
+
+    /// The tolerance in mm under which a point counts as lying on the outline.
+    pub fn tolerance(&self) -> f64 {
+        self.eps
+    }
+
+    /// The centroid of the enclosed area.
+    pub fn centroid(&self) -> Point {
+        let n = self.vertices.len();
+        let (mut cx, mut cy, mut a2) = (0.0, 0.0, 0.0);
+        let o = self.vertices[0];
+        for i in 0..n {
+            let p = self.vertices[i] - o;
+            let q = self.vertices[(i + 1) % n] - o;
+            let c = cross(p, q);
+            a2 += c;
+            cx += (p.x + q.x) * c;
+            cy += (p.y + q.y) * c;
+        }
+        pt(o.x + cx / (3.0 * a2), o.y + cy / (3.0 * a2))
+    }
+
+    /// The outward unit normal of edge `i`.
+    pub fn edge_normal(&self, i: usize) -> Vector {
+        let (a, b) = self.edge(i);
+        let d = (b - a).normalize();
+        Vector::new(d.y, -d.x)
+    }
+
+    /// Whether `p` lies in the closed region (points within [`Region::tolerance`] of the
+    /// outline count as inside).
+    pub fn contains(&self, p: Point) -> bool {
+        if !self.bbox.inflate(self.eps).contains(p) {
+            return false;
+        }
+        match self.grid.cell_of(p) {
+            Some(c) if self.grid.cell_edges(c).is_empty() => self.grid.status[c],
+            Some(c) => {
+                for &e in self.grid.cell_edges(c) {
+                    let (a, b) = self.edge(e as usize);
+                    let (_, q) = closest_on_segment(p, a, b);
+                    if (p - q).norm() <= self.eps {
+                        return true;
+                    }
+                }
+                self.ray_parity(p)
+            }
+            None => self.ray_parity(p),
+        }
+    }
+
+    /// Crossing-number test against the edges of `p`'s grid row only.
+    fn ray_parity(&self, p: Point) -> bool {
+        let row = self.grid.row_of(p.y);
+        let mut inside = false;
+        for &e in self.grid.row_edges(row) {
+            let (a, b) = self.edge(e as usize);
+            if (a.y > p.y) != (b.y > p.y) {
+                let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+                if x > p.x {
+                    inside = !inside;
+                }
+            }
+        }
+        inside
+    }
+
+    /// The closest point of the outline to `p`.
+    pub fn closest_point(&self, p: Point) -> OutlinePoint {
+        let (edge, t, point, distance) = self.grid.nearest_edge(p, &self.vertices);
+        let (a, b) = self.edge(edge);
+        OutlinePoint {
+            point,
+            edge,
+            t,
+            s: self.cum[edge] + t * (b - a).norm(),
+            distance,
+        }
+    }
+
+    /// Distance to the outline, negative inside and positive outside, in mm.
+    pub fn signed_distance(&self, p: Point) -> f64 {
+        let d = self.closest_point(p).distance;
+        if self.contains(p) { -d } else { d }
+    }
+
+    /// The outward unit normal of the outline at the point closest to `p`. At a vertex it is
+    /// the normalised sum of the two edge normals, so it is continuous around convex corners.
+    pub fn outward_normal(&self, p: Point) -> Vector {
+        let c = self.closest_point(p);
+        let n = self.vertices.len();
+        let len = (self.edge(c.edge).1 - self.edge(c.edge).0).norm();
+        let tol = self.eps / len.max(self.eps);
+        let here = self.edge_normal(c.edge);
+        let other = if c.t <= tol {
+            Some(self.edge_normal((c.edge + n - 1) % n))
+        } else if c.t >= 1.0 - tol {
+            Some(self.edge_normal((c.edge + 1) % n))
+        } else {
+            None
+        };
+        match other {
+            Some(o) if (here + o).norm() > 1e-12 => (here + o).normalize(),
+            _ => here,
+        }
+    }
+
+    /// The point at arclength `s` from vertex 0 (taken modulo the perimeter).
+    pub fn point_at(&self, s: f64) -> OutlinePoint {
+        let per = self.perimeter();
+        let s = s.rem_euclid(per);
+        // First vertex whose arclength exceeds s, minus one.
+        let edge = self.cum.partition_point(|&c| c <= s).saturating_sub(1);
+        let edge = edge.min(self.vertices.len() - 1);
+        let (a, b) = self.edge(edge);
+        let len = self.cum[edge + 1] - self.cum[edge];
+        let t = if len > 0.0 {
+            ((s - self.cum[edge]) / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        OutlinePoint {
+            point: a + (b - a) * t,
+            edge,
+            t,
+            s,
+            distance: 0.0,
+        }
+    }
+
+    /// The arclength of vertex `i` (edge `i` starts there).
+    pub fn arclength_at_vertex(&self, i: usize) -> f64 {
+        self.cum[i % self.vertices.len()]
+    }
+
+    /// Where the segment `a -> b` first meets the outline (smallest parameter along the
+    /// segment), or `None` when it does not. Touching counts.
+    pub fn first_crossing(&self, a: Point, b: Point) -> Option<OutlineHit> {
+        let mut best: Option<(f64, usize, f64)> = None;
+        self.grid.for_cells_on_segment(a, b, |cell| {
+            for &e in self.grid.cell_edges(cell) {
+                let e = e as usize;
+                let (p, q) = self.edge(e);
+                if let Some((s, t)) = segment_touch(a, b, p, q) {
+                    if best.is_none_or(|(bs, be, _)| s < bs || (s == bs && e < be)) {
+                        best = Some((s, e, t));
+                    }
+                }
+            }
+        });
+        best.map(|(s, edge, t)| {
+            let (p, q) = self.edge(edge);
+            let point = p + (q - p) * t;
+            OutlineHit {
+                t: s,
+                at: OutlinePoint {
+                    point,
+                    edge,
+                    t,
+                    s: self.cum[edge] + t * (q - p).norm(),
+                    distance: (point - (a + (b - a) * s)).norm(),
+                },
+            }
+        })
+    }
+}
+
+/// Whether every vertex lies within `tol` of the line through the two that are farthest
+/// apart along the longer axis.
+fn collinear(v: &[Point], tol: f64) -> bool {
+    let bbox = BBox::from_points(v).expect("non-empty");
+    let axis = usize::from(bbox.height() > bbox.width());
+    let a = *v.iter().min_by(|p, q| p[axis].total_cmp(&q[axis])).expect("non-empty");
+    let b = *v.iter().max_by(|p, q| p[axis].total_cmp(&q[axis])).expect("non-empty");
+    let len = (b - a).norm();
+    len == 0.0 || v.iter().all(|&p| (orient(a, b, p) / len).abs() <= tol)
+}
+
+/// The shoelace signed area (positive for x-right/y-up counter-clockwise order).
+fn shoelace(v: &[Point]) -> f64 {
+    let n = v.len();
+    let o = v[0];
+    let mut a2 = 0.0;
+    for i in 0..n {
+        a2 += cross(v[i] - o, v[(i + 1) % n] - o);
+    }
+    0.5 * a2
+}
+
+/// Where segments `a-b` and `p-q` share a point, as parameters along each; collinear overlaps
+/// report the overlap's point nearest to `a`.
+fn segment_touch(a: Point, b: Point, p: Point, q: Point) -> Option<(f64, f64)> {
+    let d1 = orient(p, q, a);
+    let d2 = orient(p, q, b);
+    let d3 = orient(a, b, p);
+    let d4 = orient(a, b, q);
+    if d1 == 0.0 && d2 == 0.0 {
+        // Collinear: project everything on a-b.
+        let ab = b - a;
+        let l2 = ab.norm_squared();
+        let pq = q - p;
+        let lpq = pq.norm_squared();
+        if l2 == 0.0 || lpq == 0.0 {
+            return None;
+        }
+        let tp = (p - a).dot(&ab) / l2;
+        let tq = (q - a).dot(&ab) / l2;
+        let (lo, hi) = (tp.min(tq), tp.max(tq));
+        if hi < 0.0 || lo > 1.0 {
+            return None;
+        }
+        let s = lo.max(0.0);
+        let x = a + ab * s;
+        let t = ((x - p).dot(&pq) / lpq).clamp(0.0, 1.0);
+        return Some((s, t));
+    }
+    if (d1 > 0.0 && d2 > 0.0) || (d1 < 0.0 && d2 < 0.0) {
+        return None;
+    }
+    if (d3 > 0.0 && d4 > 0.0) || (d3 < 0.0 && d4 < 0.0) {
+        return None;
+    }
+    // Proper crossing or an endpoint touching the other segment.
+    let s = if d1 == d2 { 0.0 } else { d1 / (d1 - d2) };
+    let t = if d3 == d4 { 0.0 } else { d3 / (d3 - d4) };
+    Some((s.clamp(0.0, 1.0), t.clamp(0.0, 1.0)))
+}
+
+/// Rejects outlines whose edges cross or touch (a sweep over edges sorted by smallest x).
+fn find_self_intersection(v: &[Point]) -> Result<(), Error> {
+    let n = v.len();
+    let edge = |i: usize| (v[i], v[(i + 1) % n]);
+    let mut order: Vec<usize> = (0..n).collect();
+    let xmin = |i: usize| v[i].x.min(v[(i + 1) % n].x);
+    order.sort_by(|&i, &j| xmin(i).total_cmp(&xmin(j)).then(i.cmp(&j)));
+    for (k, &i) in order.iter().enumerate() {
+        let (a, b) = edge(i);
+        let xmax = a.x.max(b.x);
+        let (ylo, yhi) = (a.y.min(b.y), a.y.max(b.y));
+        for &j in &order[k + 1..] {
+            if xmin(j) > xmax {
+                break;
+            }
+            let (p, q) = edge(j);
+            if p.y.min(q.y) > yhi || p.y.max(q.y) < ylo {
+                continue;
+            }
+            let (first, second) = (i.min(j), i.max(j));
+            let adjacent = second == first + 1 || (first == 0 && second == n - 1);
+            if adjacent {
+                // Neighbours share one vertex; they may only overlap beyond it when they are
+                // collinear and fold back (a spike).
+                let (shared, x, y) = if second == first + 1 {
+                    (v[second], v[first], v[(second + 1) % n])
+                } else {
+                    (v[0], v[1], v[n - 1])
+                };
+                if orient(x, shared, y) == 0.0 && (x - shared).dot(&(y - shared)) > 0.0 {
+                    let near = if (x - shared).norm() < (y - shared).norm() {
+                        x
+                    } else {
+                        y
+                    };
+                    return Err(Error::SelfIntersection {
+                        first,
+                        second,
+                        x: near.x,
+                        y: near.y,
+                    });
+                }
+                continue;
+            }
+            if let Some((s, _)) = segment_touch(a, b, p, q) {
+                let at = a + (b - a) * s;
+                return Err(Error::SelfIntersection {
+                    first,
+                    second,
+                    x: at.x,
+                    y: at.y,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A uniform grid over the region's box; each cell lists the edges that pass through it and,
+/// for cells no edge touches, whether the cell lies inside.
+#[derive(Debug, Clone)]
+struct EdgeGrid {
+    origin: Point,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    /// CSR layout: edges of cell `c` are `ids[start[c]..start[c + 1]]`.
+    start: Vec<u32>,
+    ids: Vec<u32>,
+    /// Edges overlapping each row's y band, for ray casting.
+    row_start: Vec<u32>,
+    row_ids: Vec<u32>,
+    /// Inside status of edge-free cells (meaningless for cells with edges).
+    status: Vec<bool>,
+}
+
+impl EdgeGrid {
+    fn build(v: &[Point], bbox: BBox) -> EdgeGrid {
+        let n = v.len();
+        let w = bbox.width().max(bbox.longest_side() * 1e-3);
+        let h = bbox.height().max(bbox.longest_side() * 1e-3);
+        // About four cells per edge, so a cell holds one or two edges on average.
+        let target = (4 * n).clamp(16, 1 << 20) as f64;
+        let cell = (w * h / target).sqrt() * 1.000_001;
+        let pad = cell * 1e-6;
+        let origin = pt(bbox.min.x - pad, bbox.min.y - pad);
+        let nx = ((w + 2.0 * pad) / cell).ceil().max(1.0) as usize;
+        let ny = ((h + 2.0 * pad) / cell).ceil().max(1.0) as usize;
+        let mut grid = EdgeGrid {
+            origin,
+            cell,
+            nx,
+            ny,
+            start: Vec::new(),
+            ids: Vec::new(),
+            row_start: Vec::new(),
+            row_ids: Vec::new(),
+            status: vec![false; nx * ny],
+        };
+        // Cell lists.
+        let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(n * 4);
+        let mut rows: Vec<(u32, u32)> = Vec::with_capacity(n * 2);
+        for i in 0..n {
+            let (a, b) = (v[i], v[(i + 1) % n]);
+            grid.for_cells_on_segment(a, b, |c| pairs.push((c as u32, i as u32)));
+            let (r0, r1) = (grid.row_of(a.y.min(b.y)), grid.row_of(a.y.max(b.y)));
+            for r in r0..=r1 {
+                rows.push((r as u32, i as u32));
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        rows.sort_unstable();
+        (grid.start, grid.ids) = csr(&pairs, nx * ny);
+        (grid.row_start, grid.row_ids) = csr(&rows, ny);
+        // Status of edge-free cells from the parity of crossings along each row's centre line.
+        for r in 0..ny {
+            let y = origin.y + (r as f64 + 0.5) * cell;
+            let mut xs: Vec<f64> = Vec::new();
+            for &e in grid.row_edges(r) {
+                let (a, b) = (v[e as usize], v[(e as usize + 1) % n]);
+                if (a.y > y) != (b.y > y) {
+                    xs.push(a.x + (y - a.y) / (b.y - a.y) * (b.x - a.x));
+                }
+            }
+            xs.sort_by(f64::total_cmp);
+            let mut k = 0;
+            for col in 0..nx {
+                let x = origin.x + (col as f64 + 0.5) * cell;
+                while k < xs.len() && xs[k] < x {
+                    k += 1;
+                }
+                grid.status[r * nx + col] = k % 2 == 1;
+            }
+        }
+        grid
+    }
+
+    fn row_of(&self, y: f64) -> usize {
+        (((y - self.origin.y) / self.cell).floor().max(0.0) as usize).min(self.ny - 1)
+    }
+
+    fn col_of(&self, x: f64) -> usize {
+        (((x - self.origin.x) / self.cell).floor().max(0.0) as usize).min(self.nx - 1)
+    }
+
+    fn cell_of(&self, p: Point) -> Option<usize> {
+        let fx = (p.x - self.origin.x) / self.cell;
+        let fy = (p.y - self.origin.y) / self.cell;
+        if fx < 0.0 || fy < 0.0 || fx >= self.nx as f64 || fy >= self.ny as f64 {
+            return None;
+        }
+        Some(fy as usize * self.nx + fx as usize)
+    }
+
+    fn cell_edges(&self, c: usize) -> &[u32] {
+        &self.ids[self.start[c] as usize..self.start[c + 1] as usize]
+    }
+
+    fn row_edges(&self, r: usize) -> &[u32] {
+        &self.row_ids[self.row_start[r] as usize..self.row_start[r + 1] as usize]
+    }
+
+    /// Calls `f` for every cell the segment passes through (a conservative supercover: per
+    /// row, the x range the segment spans within that row's band, widened by a hair).
+    fn for_cells_on_segment(&self, a: Point, b: Point, mut f: impl FnMut(usize)) {
+        let hair = self.cell * 1e-9;
+        let (lo, hi) = if a.y <= b.y { (a, b) } else { (b, a) };
+        let r0 = self.row_of(lo.y - hair);
+        let r1 = self.row_of(hi.y + hair);
+        for r in r0..=r1 {
+            let y0 = (self.origin.y + r as f64 * self.cell).max(lo.y);
+            let y1 = (self.origin.y + (r + 1) as f64 * self.cell).min(hi.y);
+            let x_at = |y: f64| {
+                if hi.y == lo.y {
+                    lo.x
+                } else {
+                    lo.x + (y - lo.y) / (hi.y - lo.y) * (hi.x - lo.x)
+                }
+            };
+            let (xa, xb) = if hi.y == lo.y {
+                (a.x.min(b.x), a.x.max(b.x))
+            } else {
+                let (p, q) = (x_at(y0.min(y1)), x_at(y1.max(y0)));
+                (p.min(q), p.max(q))
+            };
+            let c0 = self.col_of(xa - hair);
+            let c1 = self.col_of(xb + hair);
+            for c in c0..=c1 {
+                f(r * self.nx + c);
+            }
+        }
+    }
+
+    /// The edge nearest to `p`: `(edge, t, point, distance)`, by a ring search over cells.
+    fn nearest_edge(&self, p: Point, v: &[Point]) -> (usize, f64, Point, f64) {
+        let n = v.len();
+        let cx = self.col_of(p.x) as isize;
+        let cy = self.row_of(p.y) as isize;
+        let mut best = (usize::MAX, 0.0, p, f64::INFINITY);
+        let max_ring = self.nx.max(self.ny) as isize;
+        let visit = |c: usize, best: &mut (usize, f64, Point, f64)| {
+            for &e in self.cell_edges(c) {
+                let e = e as usize;
+                let (t, q) = closest_on_segment(p, v[e], v[(e + 1) % n]);
+                let d = (p - q).norm();
+                if d < best.3 || (d == best.3 && e < best.0) {
+                    *best = (e, t, q, d);
+                }
+            }
+        };
+        for ring in 0..=max_ring {
+            let (x0, x1, y0, y1) = (cx - ring, cx + ring, cy - ring, cy + ring);
+            for y in y0..=y1 {
+                if y < 0 || y >= self.ny as isize {
+                    continue;
+                }
+                let edge_row = y == y0 || y == y1;
+                let mut x = x0;
+                while x <= x1 {
+                    if x >= 0 && x < self.nx as isize {
+                        visit(y as usize * self.nx + x as usize, &mut best);
+                    }
+                    x += if edge_row || x == x1 { 1 } else { x1 - x0 };
+                }
+            }
+            // Every cell of ring r + 1 lies at least r cells away from p.
+            if best.3 <= ring as f64 * self.cell {
+                break;
+            }
+        }
+        best
+    }
+}
+
+/// Builds a CSR layout from sorted `(bucket, id)` pairs.
+fn csr(pairs: &[(u32, u32)], buckets: usize) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; buckets + 1];
+    for &(b, _) in pairs {
+        start[b as usize + 1] += 1;
+    }
+    for i in 0..buckets {
+        start[i + 1] += start[i];
+    }
+    (start, pairs.iter().map(|&(_, id)| id).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> Region {
+        Region::new(vec![pt(0.0, 0.0), pt(10.0, 0.0), pt(10.0, 10.0), pt(0.0, 10.0)]).unwrap()
+    }
+
+    #[test]
+    fn orientation_is_normalised() {
+        let r = Region::new(vec![pt(0.0, 0.0), pt(0.0, 10.0), pt(10.0, 10.0), pt(10.0, 0.0)])
+            .unwrap();
+        assert_eq!(r.vertices()[0], pt(0.0, 0.0));
+        assert!(shoelace(r.vertices()) > 0.0);
+        assert_eq!(r.area(), 100.0);
+        // Edge 0 runs along y = 0; outside is y < 0.
+        assert_eq!(r.edge_normal(0), Vector::new(0.0, -1.0));
+    }
+
+    #[test]
+    fn containment_and_distance() {
+        let r = square();
+        assert!(r.contains(pt(5.0, 5.0)));
+        assert!(r.contains(pt(0.0, 5.0)));
+        assert!(r.contains(pt(10.0, 10.0)));
+        assert!(!r.contains(pt(10.1, 5.0)));
+        assert!(!r.contains(pt(-5.0, -5.0)));
+        assert!((r.signed_distance(pt(5.0, 2.0)) + 2.0).abs() < 1e-12);
+        assert!((r.signed_distance(pt(13.0, 5.0)) - 3.0).abs() < 1e-12);
+        assert!((r.signed_distance(pt(40.0, 50.0)) - 50.0).abs() < 1e-9);
+        let n = r.outward_normal(pt(9.0, 5.0));
+        assert!((n - Vector::new(1.0, 0.0)).norm() < 1e-12);
+        let c = r.outward_normal(pt(11.0, 11.0));
+        assert!((c - Vector::new(1.0, 1.0).normalize()).norm() < 1e-12);
+        assert_eq!(r.centroid(), pt(5.0, 5.0));
+    }
+
+    #[test]
+    fn arclength() {
+        let r = square();
+        assert_eq!(r.perimeter(), 40.0);
+        let p = r.point_at(15.0);
+        assert_eq!(p.edge, 1);
+        assert_eq!(p.point, pt(10.0, 5.0));
+        assert_eq!(r.point_at(40.0).point, pt(0.0, 0.0));
+        let c = r.closest_point(pt(12.0, 5.0));
+        assert!((c.s - 15.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn crossing() {
+        let r = square();
+        let h = r.first_crossing(pt(5.0, 5.0), pt(15.0, 5.0)).unwrap();
+        assert!((h.t - 0.5).abs() < 1e-12);
+        assert_eq!(h.at.point, pt(10.0, 5.0));
+        assert_eq!(h.at.edge, 1);
+        assert!(r.first_crossing(pt(2.0, 2.0), pt(8.0, 8.0)).is_none());
+        let h = r.first_crossing(pt(-5.0, 5.0), pt(15.0, 5.0)).unwrap();
+        assert_eq!(h.at.point, pt(0.0, 5.0));
+    }
+
+    #[test]
+    fn rejections() {
+        let bow = Region::new(vec![pt(0.0, 0.0), pt(10.0, 10.0), pt(10.0, 0.0), pt(0.0, 10.0)]);
+        match bow {
+            Err(Error::SelfIntersection { x, y, .. }) => {
+                assert!((x - 5.0).abs() < 1e-9 && (y - 5.0).abs() < 1e-9)
+            }
+            other => panic!("{other:?}"),
+        }
+        let line = Region::new(vec![pt(0.0, 0.0), pt(1.0, 1.0), pt(2.0, 2.0)]);
+        assert!(matches!(line, Err(Error::ZeroArea { .. })));
+        let dup = Region::new(vec![pt(0.0, 0.0), pt(1.0, 0.0), pt(1.0, 0.0), pt(0.0, 1.0)]);
+        assert!(matches!(dup, Err(Error::RepeatedVertex { index: 2, .. })));
+        let two = Region::new(vec![pt(0.0, 0.0), pt(1.0, 0.0), pt(0.0, 0.0)]);
+        assert!(matches!(two, Err(Error::TooFewVertices { count: 2 })));
+        let nan = Region::new(vec![pt(0.0, 0.0), pt(f64::NAN, 0.0), pt(0.0, 1.0)]);
+        assert!(matches!(nan, Err(Error::NonFinite { index: 1, .. })));
+        // A vertex touching a non-adjacent edge.
+        let touch = Region::new(vec![
+            pt(0.0, 0.0),
+            pt(10.0, 0.0),
+            pt(10.0, 10.0),
+            pt(5.0, 0.0),
+            pt(0.0, 10.0),
+        ]);
+        assert!(matches!(touch, Err(Error::SelfIntersection { .. })));
+        // A spike folding back along its own edge.
+        let spike = Region::new(vec![
+            pt(0.0, 0.0),
+            pt(10.0, 0.0),
+            pt(5.0, 0.0),
+            pt(5.0, 5.0),
+        ]);
+        assert!(matches!(spike, Err(Error::SelfIntersection { .. })));
+        let msg = bow.unwrap_err().to_string();
+        assert!(msg.starts_with("outline crosses itself at (5.000, 5.000) mm"), "{msg}");
+    }
+}

@@ -1,0 +1,333 @@
+//! Sparse symmetric positive definite solves: assembly from triplets, a geometric nested
+//! dissection ordering, and nalgebra-sparse's Cholesky on the reordered matrix.
+//!
+//! nalgebra-sparse's `CscCholesky` performs no fill-reducing ordering (its documentation says
+//! so). Our systems come from grids and from triangulated streamline vertices, so every
+//! unknown has a position: recursive coordinate bisection with vertex separators (nested
+//! dissection) gives the near-optimal `O(n log n)` fill of planar graphs at `O(n log n)` cost.
+
+use crate::error::Error;
+use crate::geom::Point;
+use nalgebra::DMatrix;
+use nalgebra_sparse::factorization::CscCholesky;
+use nalgebra_sparse::CscMatrix;
+use nalgebra_sparse::pattern::SparsityPattern;
+
+/// Accumulates the entries of a symmetric matrix. Only `i >= j` is stored; `add(i, j, v)` with
+/// `i != j` means both `A[i][j]` and `A[j][i]` receive `v`. Repeated entries are summed.
+#[derive(Debug, Clone, Default)]
+pub struct SymmetricBuilder {
+    n: usize,
+    entries: Vec<(u32, u32, f64)>,
+}
+
+impl SymmetricBuilder {
+    /// An empty `n x n` matrix.
+    pub fn new(n: usize) -> SymmetricBuilder {
+        SymmetricBuilder {
+            n,
+            entries: Vec::new(),
+        }
+    }
+
+    /// The dimension.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// Adds `v` to `A[i][j]` and to `A[j][i]` (once when `i == j`).
+    #[inline]
+    pub fn add(&mut self, i: usize, j: usize, v: f64) {
+        debug_assert!(i < self.n && j < self.n);
+        let (a, b) = if i >= j { (i, j) } else { (j, i) };
+        self.entries.push((a as u32, b as u32, v));
+    }
+
+    /// Adds `w * g g^T` for a sparse vector `g` given as `(index, coefficient)` pairs: the
+    /// normal-equation contribution of one squared linear residual `w (g . x - c)^2`.
+    pub fn add_outer(&mut self, g: &[(usize, f64)], w: f64) {
+        for (a, &(i, gi)) in g.iter().enumerate() {
+            self.add(i, i, w * gi * gi);
+            for &(j, gj) in &g[a + 1..] {
+                // Both orders (a, b) and (b, a) of the expanded square land here.
+                let v = w * gi * gj;
+                if i == j {
+                    self.add(i, i, 2.0 * v);
+                } else {
+                    self.add(i, j, v);
+                }
+            }
+        }
+    }
+
+    /// Matrix-vector product, for residual checks and tests.
+    pub fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; self.n];
+        for &(i, j, v) in &self.entries {
+            let (i, j) = (i as usize, j as usize);
+            y[i] += v * x[j];
+            if i != j {
+                y[j] += v * x[i];
+            }
+        }
+        y
+    }
+}
+
+/// A Cholesky factorisation `P A P^T = L L^T` with a nested dissection permutation `P`.
+#[derive(Debug, Clone)]
+pub struct SpdSolver {
+    /// `perm[new] = old`.
+    perm: Vec<usize>,
+    chol: CscCholesky<f64>,
+    nnz_l: usize,
+}
+
+impl SpdSolver {
+    /// Factors the matrix. `coords[i]` is a position for unknown `i` (several unknowns may
+    /// share one, as the x and y of a vertex do); it only steers the ordering.
+    pub fn new(matrix: &SymmetricBuilder, coords: &[Point]) -> Result<SpdSolver, Error> {
+        let n = matrix.n;
+        assert_eq!(coords.len(), n, "one position per unknown");
+        let adjacency = adjacency(matrix);
+        let perm = nested_dissection(coords, &adjacency);
+        let mut inv = vec![0usize; n];
+        for (new, &old) in perm.iter().enumerate() {
+            inv[old] = new;
+        }
+        // Full symmetric CSC of the permuted matrix, duplicates summed.
+        let mut full: Vec<(u32, u32, f64)> = Vec::with_capacity(matrix.entries.len() * 2);
+        for &(i, j, v) in &matrix.entries {
+            let (pi, pj) = (inv[i as usize] as u32, inv[j as usize] as u32);
+            full.push((pj, pi, v));
+            if pi != pj {
+                full.push((pi, pj, v));
+            }
+        }
+        // (column, row) order.
+        full.sort_unstable_by_key(|&(c, r, _)| (c, r));
+        let mut offsets = vec![0usize; n + 1];
+        let mut rows: Vec<usize> = Vec::with_capacity(full.len());
+        let mut vals: Vec<f64> = Vec::with_capacity(full.len());
+        let mut last: Option<(u32, u32)> = None;
+        for &(c, r, v) in &full {
+            if last == Some((c, r)) {
+                *vals.last_mut().expect("an entry was pushed") += v;
+            } else {
+                rows.push(r as usize);
+                vals.push(v);
+                offsets[c as usize + 1] += 1;
+                last = Some((c, r));
+            }
+        }
+        for c in 0..n {
+            offsets[c + 1] += offsets[c];
+        }
+        if vals.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Solver {
+                reason: "the system has a non-finite coefficient",
+            });
+        }
+        let pattern = SparsityPattern::try_from_offsets_and_indices(n, n, offsets, rows)
+            .map_err(|_| Error::Solver {
+                reason: "internal error: invalid sparsity pattern",
+            })?;
+        let csc = CscMatrix::try_from_pattern_and_values(pattern, vals).map_err(|_| {
+            Error::Solver {
+                reason: "internal error: invalid matrix values",
+            }
+        })?;
+        let chol = CscCholesky::factor(&csc).map_err(|_| Error::Solver {
+            reason: "the system is not positive definite",
+        })?;
+        let nnz_l = chol.l().nnz();
+        Ok(SpdSolver { perm, chol, nnz_l })
+    }
+
+    /// Non-zeros in the Cholesky factor (a measure of fill).
+    pub fn factor_nnz(&self) -> usize {
+        self.nnz_l
+    }
+
+    /// Solves `A x = b` for several right-hand sides at once.
+    pub fn solve_many(&self, rhs: &[&[f64]]) -> Vec<Vec<f64>> {
+        let n = self.perm.len();
+        let mut b = DMatrix::<f64>::zeros(n, rhs.len());
+        for (c, r) in rhs.iter().enumerate() {
+            for (new, &old) in self.perm.iter().enumerate() {
+                b[(new, c)] = r[old];
+            }
+        }
+        self.chol.solve_mut(&mut b);
+        rhs.iter()
+            .enumerate()
+            .map(|(c, _)| {
+                let mut x = vec![0.0; n];
+                for (new, &old) in self.perm.iter().enumerate() {
+                    x[old] = b[(new, c)];
+                }
+                x
+            })
+            .collect()
+    }
+
+    /// Solves `A x = b`.
+    pub fn solve(&self, rhs: &[f64]) -> Vec<f64> {
+        self.solve_many(&[rhs]).pop().expect("one right-hand side")
+    }
+}
+
+/// Neighbour lists of the matrix graph (off-diagonal entries), CSR.
+fn adjacency(m: &SymmetricBuilder) -> (Vec<usize>, Vec<u32>) {
+    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(m.entries.len() * 2);
+    for &(i, j, _) in &m.entries {
+        if i != j {
+            pairs.push((i, j));
+            pairs.push((j, i));
+        }
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut start = vec![0usize; m.n + 1];
+    for &(i, _) in &pairs {
+        start[i as usize + 1] += 1;
+    }
+    for i in 0..m.n {
+        start[i + 1] += start[i];
+    }
+    (start, pairs.into_iter().map(|(_, j)| j).collect())
+}
+
+/// A fill-reducing order (`order[new] = old`) by recursive coordinate bisection: split the
+/// nodes at the median of the longer axis, take the nodes of one half that touch the other
+/// as the separator, order both halves recursively and the separator last.
+pub fn nested_dissection(coords: &[Point], adjacency: &(Vec<usize>, Vec<u32>)) -> Vec<usize> {
+    let n = coords.len();
+    let mut nodes: Vec<usize> = (0..n).collect();
+    let mut order = Vec::with_capacity(n);
+    let mut stamp = vec![0u32; n];
+    let mut counter = 0u32;
+    dissect(
+        &mut nodes,
+        coords,
+        adjacency,
+        &mut stamp,
+        &mut counter,
+        &mut order,
+    );
+    order
+}
+
+fn dissect(
+    nodes: &mut [usize],
+    coords: &[Point],
+    adj: &(Vec<usize>, Vec<u32>),
+    stamp: &mut [u32],
+    counter: &mut u32,
+    order: &mut Vec<usize>,
+) {
+    const LEAF: usize = 8;
+    if nodes.len() <= LEAF {
+        order.extend_from_slice(nodes);
+        return;
+    }
+    let (mut lo, mut hi) = (coords[nodes[0]], coords[nodes[0]]);
+    for &v in nodes.iter() {
+        let p = coords[v];
+        lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
+        hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
+    }
+    let axis = usize::from(hi.y - lo.y > hi.x - lo.x);
+    let key = |v: usize| (coords[v][axis], v);
+    let mid = nodes.len() / 2;
+    nodes.select_nth_unstable_by(mid, |&a, &b| {
+        let (ka, kb) = (key(a), key(b));
+        ka.0.total_cmp(&kb.0).then(ka.1.cmp(&kb.1))
+    });
+    // Mark the right half, then collect left nodes adjacent to it.
+    *counter += 1;
+    let right_mark = *counter;
+    for &v in &nodes[mid..] {
+        stamp[v] = right_mark;
+    }
+    let (start, nbr) = adj;
+    let (left, right) = nodes.split_at_mut(mid);
+    let mut sep = Vec::new();
+    let mut keep = Vec::with_capacity(left.len());
+    for &v in left.iter() {
+        let touches = nbr[start[v]..start[v + 1]]
+            .iter()
+            .any(|&u| stamp[u as usize] == right_mark);
+        if touches {
+            sep.push(v);
+        } else {
+            keep.push(v);
+        }
+    }
+    left[..keep.len()].copy_from_slice(&keep);
+    let kept = keep.len();
+    dissect(&mut left[..kept], coords, adj, stamp, counter, order);
+    dissect(right, coords, adj, stamp, counter, order);
+    order.extend_from_slice(&sep);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::pt;
+
+    /// The 5-point Laplacian of an `m x m` grid plus a small diagonal shift.
+    fn grid_system(m: usize) -> (SymmetricBuilder, Vec<Point>) {
+        let n = m * m;
+        let mut a = SymmetricBuilder::new(n);
+        let mut coords = Vec::with_capacity(n);
+        for j in 0..m {
+            for i in 0..m {
+                let k = j * m + i;
+                coords.push(pt(i as f64, j as f64));
+                a.add(k, k, 0.01);
+                if i + 1 < m {
+                    a.add(k, k, 1.0);
+                    a.add(k + 1, k + 1, 1.0);
+                    a.add(k, k + 1, -1.0);
+                }
+                if j + 1 < m {
+                    a.add(k, k, 1.0);
+                    a.add(k + m, k + m, 1.0);
+                    a.add(k, k + m, -1.0);
+                }
+            }
+        }
+        (a, coords)
+    }
+
+    #[test]
+    fn solves_grid_laplacian() {
+        let (a, coords) = grid_system(40);
+        let b: Vec<f64> = (0..a.dim()).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+        let s = SpdSolver::new(&a, &coords).unwrap();
+        let x = s.solve(&b);
+        let r = a.mul_vec(&x);
+        let err = r.iter().zip(&b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        assert!(err < 1e-9, "residual {err}");
+        // Nested dissection keeps the fill well below the banded order's n * m.
+        assert!(s.factor_nnz() < 40 * 40 * 40 / 2, "fill {}", s.factor_nnz());
+    }
+
+    #[test]
+    fn rejects_indefinite() {
+        let mut a = SymmetricBuilder::new(2);
+        a.add(0, 0, 1.0);
+        a.add(1, 1, -1.0);
+        let e = SpdSolver::new(&a, &[pt(0.0, 0.0), pt(1.0, 0.0)]).unwrap_err();
+        assert!(e.to_string().contains("not positive definite"));
+    }
+
+    #[test]
+    fn order_is_a_permutation() {
+        let (a, coords) = grid_system(30);
+        let mut o = nested_dissection(&coords, &adjacency(&a));
+        o.sort_unstable();
+        assert_eq!(o, (0..900).collect::<Vec<_>>());
+    }
+}

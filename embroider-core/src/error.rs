@@ -101,6 +101,11 @@ pub fn require_range(name: &'static str, value: f64, lo: f64, hi: f64) -> Result
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {
-        Err(Error::OutOfRange { name, value, lo, hi })
+        Err(Error::OutOfRange {
+            name,
+            value,
+            lo,
+            hi,
+        })
     }
 }

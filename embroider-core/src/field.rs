@@ -65,9 +65,12 @@ impl<F> Rotated<F> {
 
 impl<F: DirectionField> DirectionField for Rotated<F> {
     fn direction(&self, p: Point) -> Option<Vector> {
-        self.field
-            .direction(p)
-            .map(|v| Vector::new(self.cos * v.x - self.sin * v.y, self.sin * v.x + self.cos * v.y))
+        self.field.direction(p).map(|v| {
+            Vector::new(
+                self.cos * v.x - self.sin * v.y,
+                self.sin * v.x + self.cos * v.y,
+            )
+        })
     }
 }
 

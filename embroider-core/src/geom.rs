@@ -301,8 +301,7 @@ mod tests {
             segment_intersection(pt(0.0, 0.0), pt(1.0, 0.0), pt(0.0, 1.0), pt(1.0, 1.0)).is_none()
         );
         assert!(
-            segment_intersection(pt(0.0, 0.0), pt(1.0, 0.0), pt(2.0, -1.0), pt(2.0, 1.0))
-                .is_none()
+            segment_intersection(pt(0.0, 0.0), pt(1.0, 0.0), pt(2.0, -1.0), pt(2.0, 1.0)).is_none()
         );
     }
 

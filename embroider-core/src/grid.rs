@@ -82,6 +82,33 @@ impl GridSpec {
         Some((i, j, gx - i as f64, gy - j as f64))
     }
 
+    /// Calls `f(i, j)` for every cell (the square between nodes `(i, j)` and `(i + 1, j + 1)`)
+    /// that the segment `a`-`b` passes through: per row of cells, the x range the segment
+    /// spans there, widened by a hair so touching counts. Parts outside the grid are clamped
+    /// to the border cells.
+    pub fn cells_on_segment(&self, a: Point, b: Point, mut f: impl FnMut(usize, usize)) {
+        let (ncx, ncy) = (self.nx - 1, self.ny - 1);
+        let h = self.spacing;
+        let hair = h * 1e-9;
+        let row_of = |y: f64| (((y - self.origin.y) / h).floor().max(0.0) as usize).min(ncy - 1);
+        let col_of = |x: f64| (((x - self.origin.x) / h).floor().max(0.0) as usize).min(ncx - 1);
+        let (lo, hi) = if a.y <= b.y { (a, b) } else { (b, a) };
+        for r in row_of(lo.y - hair)..=row_of(hi.y + hair) {
+            let (xa, xb) = if hi.y == lo.y {
+                (lo.x.min(hi.x), lo.x.max(hi.x))
+            } else {
+                let y0 = (self.origin.y + r as f64 * h).max(lo.y);
+                let y1 = (self.origin.y + (r + 1) as f64 * h).min(hi.y);
+                let x_at = |y: f64| lo.x + (y - lo.y) / (hi.y - lo.y) * (hi.x - lo.x);
+                let (p, q) = (x_at(y0.min(hi.y)), x_at(y1.max(lo.y)));
+                (p.min(q), p.max(q))
+            };
+            for c in col_of(xa - hair)..=col_of(xb + hair) {
+                f(c, r);
+            }
+        }
+    }
+
     /// The bilinear stencil at `p`, or `None` outside the grid.
     #[inline]
     pub fn stencil(&self, p: Point) -> Option<Stencil> {
@@ -149,5 +176,24 @@ mod tests {
         assert!(g.sample(pt(f64::NAN, 0.0)).is_none());
         g.values[0] = f64::NAN;
         assert!(g.sample(pt(-0.4, -0.4)).is_none());
+    }
+
+    #[test]
+    fn segment_cells() {
+        let spec = GridSpec {
+            origin: pt(0.0, 0.0),
+            spacing: 1.0,
+            nx: 11,
+            ny: 11,
+        };
+        let mut cells = Vec::new();
+        spec.cells_on_segment(pt(0.5, 0.5), pt(3.5, 1.5), |i, j| cells.push((i, j)));
+        cells.sort_unstable();
+        assert_eq!(cells, vec![(0, 0), (1, 0), (1, 1), (2, 0), (2, 1), (3, 1)]);
+        let mut diag = Vec::new();
+        spec.cells_on_segment(pt(0.2, 0.2), pt(2.8, 2.8), |i, j| diag.push((i, j)));
+        for k in 0..3 {
+            assert!(diag.contains(&(k, k)));
+        }
     }
 }

@@ -30,9 +30,9 @@ mod sparse;
 pub use error::{Error, require_positive, require_range};
 pub use field::{DensityField, DirectionField, Rotated};
 pub use geom::{
-    BBox, Point, Polyline, PolylineProjection, Vector, closest_on_segment, cross, orient, perp,
-    pt, segment_intersection,
+    BBox, Point, Polyline, PolylineProjection, Vector, closest_on_segment, cross, orient, perp, pt,
+    segment_intersection,
 };
 pub use grid::{GridSpec, ScalarGrid, Stencil};
 pub use region::{OutlineHit, OutlinePoint, Region};
-pub use sparse::{SpdSolver, SymmetricBuilder, nested_dissection};
+pub use sparse::{NalgebraSpd, SpdSolver, SymmetricBuilder, adjacency, nested_dissection};

@@ -3,6 +3,7 @@
 
 use crate::error::Error;
 use crate::geom::{BBox, Point, Vector, closest_on_segment, cross, orient, pt};
+use crate::grid::GridSpec;
 
 /// A point on the outline of a [`Region`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -299,10 +300,10 @@ impl Region {
             for &e in self.grid.cell_edges(cell) {
                 let e = e as usize;
                 let (p, q) = self.edge(e);
-                if let Some((s, t)) = segment_touch(a, b, p, q) {
-                    if best.is_none_or(|(bs, be, _)| s < bs || (s == bs && e < be)) {
-                        best = Some((s, e, t));
-                    }
+                if let Some((s, t)) = segment_touch(a, b, p, q)
+                    && best.is_none_or(|(bs, be, _)| s < bs || (s == bs && e < be))
+                {
+                    best = Some((s, e, t));
                 }
             }
         });
@@ -328,8 +329,14 @@ impl Region {
 fn collinear(v: &[Point], tol: f64) -> bool {
     let bbox = BBox::from_points(v).expect("non-empty");
     let axis = usize::from(bbox.height() > bbox.width());
-    let a = *v.iter().min_by(|p, q| p[axis].total_cmp(&q[axis])).expect("non-empty");
-    let b = *v.iter().max_by(|p, q| p[axis].total_cmp(&q[axis])).expect("non-empty");
+    let a = *v
+        .iter()
+        .min_by(|p, q| p[axis].total_cmp(&q[axis]))
+        .expect("non-empty");
+    let b = *v
+        .iter()
+        .max_by(|p, q| p[axis].total_cmp(&q[axis]))
+        .expect("non-empty");
     let len = (b - a).norm();
     len == 0.0 || v.iter().all(|&p| (orient(a, b, p) / len).abs() <= tol)
 }
@@ -547,35 +554,15 @@ impl EdgeGrid {
         &self.row_ids[self.row_start[r] as usize..self.row_start[r + 1] as usize]
     }
 
-    /// Calls `f` for every cell the segment passes through (a conservative supercover: per
-    /// row, the x range the segment spans within that row's band, widened by a hair).
+    /// Calls `f` for every cell the segment passes through.
     fn for_cells_on_segment(&self, a: Point, b: Point, mut f: impl FnMut(usize)) {
-        let hair = self.cell * 1e-9;
-        let (lo, hi) = if a.y <= b.y { (a, b) } else { (b, a) };
-        let r0 = self.row_of(lo.y - hair);
-        let r1 = self.row_of(hi.y + hair);
-        for r in r0..=r1 {
-            let y0 = (self.origin.y + r as f64 * self.cell).max(lo.y);
-            let y1 = (self.origin.y + (r + 1) as f64 * self.cell).min(hi.y);
-            let x_at = |y: f64| {
-                if hi.y == lo.y {
-                    lo.x
-                } else {
-                    lo.x + (y - lo.y) / (hi.y - lo.y) * (hi.x - lo.x)
-                }
-            };
-            let (xa, xb) = if hi.y == lo.y {
-                (a.x.min(b.x), a.x.max(b.x))
-            } else {
-                let (p, q) = (x_at(y0.min(y1)), x_at(y1.max(y0)));
-                (p.min(q), p.max(q))
-            };
-            let c0 = self.col_of(xa - hair);
-            let c1 = self.col_of(xb + hair);
-            for c in c0..=c1 {
-                f(r * self.nx + c);
-            }
-        }
+        let corners = GridSpec {
+            origin: self.origin,
+            spacing: self.cell,
+            nx: self.nx + 1,
+            ny: self.ny + 1,
+        };
+        corners.cells_on_segment(a, b, |i, j| f(j * self.nx + i));
     }
 
     /// The edge nearest to `p`: `(edge, t, point, distance)`, by a ring search over cells.
@@ -636,13 +623,24 @@ mod tests {
     use super::*;
 
     fn square() -> Region {
-        Region::new(vec![pt(0.0, 0.0), pt(10.0, 0.0), pt(10.0, 10.0), pt(0.0, 10.0)]).unwrap()
+        Region::new(vec![
+            pt(0.0, 0.0),
+            pt(10.0, 0.0),
+            pt(10.0, 10.0),
+            pt(0.0, 10.0),
+        ])
+        .unwrap()
     }
 
     #[test]
     fn orientation_is_normalised() {
-        let r = Region::new(vec![pt(0.0, 0.0), pt(0.0, 10.0), pt(10.0, 10.0), pt(10.0, 0.0)])
-            .unwrap();
+        let r = Region::new(vec![
+            pt(0.0, 0.0),
+            pt(0.0, 10.0),
+            pt(10.0, 10.0),
+            pt(10.0, 0.0),
+        ])
+        .unwrap();
         assert_eq!(r.vertices()[0], pt(0.0, 0.0));
         assert!(shoelace(r.vertices()) > 0.0);
         assert_eq!(r.area(), 100.0);
@@ -694,7 +692,12 @@ mod tests {
 
     #[test]
     fn rejections() {
-        let bow = Region::new(vec![pt(0.0, 0.0), pt(10.0, 10.0), pt(10.0, 0.0), pt(0.0, 10.0)]);
+        let bow = Region::new(vec![
+            pt(0.0, 0.0),
+            pt(10.0, 10.0),
+            pt(10.0, 0.0),
+            pt(0.0, 10.0),
+        ]);
         match bow {
             Err(Error::SelfIntersection { x, y, .. }) => {
                 assert!((x - 5.0).abs() < 1e-9 && (y - 5.0).abs() < 1e-9)
@@ -727,6 +730,9 @@ mod tests {
         ]);
         assert!(matches!(spike, Err(Error::SelfIntersection { .. })));
         let msg = bow.unwrap_err().to_string();
-        assert!(msg.starts_with("outline crosses itself at (5.000, 5.000) mm"), "{msg}");
+        assert!(
+            msg.starts_with("outline crosses itself at (5.000, 5.000) mm"),
+            "{msg}"
+        );
     }
 }

@@ -1,16 +1,18 @@
-//! Sparse symmetric positive definite solves: assembly from triplets, a geometric nested
-//! dissection ordering, and nalgebra-sparse's Cholesky on the reordered matrix.
+//! Sparse symmetric positive definite solves: assembly from triplets and a Cholesky
+//! factorisation.
 //!
 //! nalgebra-sparse's `CscCholesky` performs no fill-reducing ordering (its documentation says
-//! so). Our systems come from grids and from triangulated streamline vertices, so every
-//! unknown has a position: recursive coordinate bisection with vertex separators (nested
-//! dissection) gives the near-optimal `O(n log n)` fill of planar graphs at `O(n log n)` cost.
+//! so). We measured it (docs/benchmarks.md): behind our geometric nested dissection ordering
+//! it is usable, but faer's supernodal Cholesky with AMD is 3 to 4 times faster on the
+//! biharmonic systems of the stroke field, and it separates the symbolic and numeric phases
+//! that the regulariser's slider needs. [`SpdSolver`] is faer; [`NalgebraSpd`] stays for the
+//! comparison.
 
 use crate::error::Error;
 use crate::geom::Point;
 use nalgebra::DMatrix;
-use nalgebra_sparse::factorization::CscCholesky;
 use nalgebra_sparse::CscMatrix;
+use nalgebra_sparse::factorization::CscCholesky;
 use nalgebra_sparse::pattern::SparsityPattern;
 
 /// Accumulates the entries of a symmetric matrix. Only `i >= j` is stored; `add(i, j, v)` with
@@ -74,23 +76,29 @@ impl SymmetricBuilder {
     }
 }
 
-/// A Cholesky factorisation `P A P^T = L L^T` with a nested dissection permutation `P`.
+/// nalgebra-sparse's Cholesky behind an optional nested dissection permutation `P`
+/// (`P A P^T = L L^T`). Kept to measure against [`SpdSolver`]; see docs/benchmarks.md.
 #[derive(Debug, Clone)]
-pub struct SpdSolver {
+pub struct NalgebraSpd {
     /// `perm[new] = old`.
     perm: Vec<usize>,
     chol: CscCholesky<f64>,
     nnz_l: usize,
 }
 
-impl SpdSolver {
-    /// Factors the matrix. `coords[i]` is a position for unknown `i` (several unknowns may
-    /// share one, as the x and y of a vertex do); it only steers the ordering.
-    pub fn new(matrix: &SymmetricBuilder, coords: &[Point]) -> Result<SpdSolver, Error> {
+impl NalgebraSpd {
+    /// Factors the matrix. With `coords` (a position per unknown; several unknowns may share
+    /// one, as the x and y of a vertex do) the unknowns are reordered by nested dissection;
+    /// without, they are factored in their given order, as nalgebra-sparse does by itself.
+    pub fn new(matrix: &SymmetricBuilder, coords: Option<&[Point]>) -> Result<NalgebraSpd, Error> {
         let n = matrix.n;
-        assert_eq!(coords.len(), n, "one position per unknown");
-        let adjacency = adjacency(matrix);
-        let perm = nested_dissection(coords, &adjacency);
+        let perm = match coords {
+            Some(c) => {
+                assert_eq!(c.len(), n, "one position per unknown");
+                nested_dissection(c, &adjacency(matrix))
+            }
+            None => (0..n).collect(),
+        };
         let mut inv = vec![0usize; n];
         for (new, &old) in perm.iter().enumerate() {
             inv[old] = new;
@@ -128,20 +136,21 @@ impl SpdSolver {
                 reason: "the system has a non-finite coefficient",
             });
         }
-        let pattern = SparsityPattern::try_from_offsets_and_indices(n, n, offsets, rows)
-            .map_err(|_| Error::Solver {
-                reason: "internal error: invalid sparsity pattern",
+        let pattern =
+            SparsityPattern::try_from_offsets_and_indices(n, n, offsets, rows).map_err(|_| {
+                Error::Solver {
+                    reason: "internal error: invalid sparsity pattern",
+                }
             })?;
-        let csc = CscMatrix::try_from_pattern_and_values(pattern, vals).map_err(|_| {
-            Error::Solver {
+        let csc =
+            CscMatrix::try_from_pattern_and_values(pattern, vals).map_err(|_| Error::Solver {
                 reason: "internal error: invalid matrix values",
-            }
-        })?;
+            })?;
         let chol = CscCholesky::factor(&csc).map_err(|_| Error::Solver {
             reason: "the system is not positive definite",
         })?;
         let nnz_l = chol.l().nnz();
-        Ok(SpdSolver { perm, chol, nnz_l })
+        Ok(NalgebraSpd { perm, chol, nnz_l })
     }
 
     /// Non-zeros in the Cholesky factor (a measure of fill).
@@ -178,7 +187,8 @@ impl SpdSolver {
 }
 
 /// Neighbour lists of the matrix graph (off-diagonal entries), CSR.
-fn adjacency(m: &SymmetricBuilder) -> (Vec<usize>, Vec<u32>) {
+/// Neighbour lists (CSR) of the matrix graph.
+pub fn adjacency(m: &SymmetricBuilder) -> (Vec<usize>, Vec<u32>) {
     let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(m.entries.len() * 2);
     for &(i, j, _) in &m.entries {
         if i != j {
@@ -304,14 +314,43 @@ mod tests {
     #[test]
     fn solves_grid_laplacian() {
         let (a, coords) = grid_system(40);
-        let b: Vec<f64> = (0..a.dim()).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
-        let s = SpdSolver::new(&a, &coords).unwrap();
+        let b: Vec<f64> = (0..a.dim())
+            .map(|i| ((i * 7919) % 13) as f64 - 6.0)
+            .collect();
+        let s = NalgebraSpd::new(&a, Some(&coords)).unwrap();
         let x = s.solve(&b);
         let r = a.mul_vec(&x);
-        let err = r.iter().zip(&b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        let err = r
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
         assert!(err < 1e-9, "residual {err}");
         // Nested dissection keeps the fill well below the banded order's n * m.
         assert!(s.factor_nnz() < 40 * 40 * 40 / 2, "fill {}", s.factor_nnz());
+        let plain = NalgebraSpd::new(&a, None).unwrap();
+        assert!(plain.factor_nnz() > s.factor_nnz());
+
+        let mut f = SpdSolver::new(&a).unwrap();
+        let y = f.solve(&b);
+        let diff = x
+            .iter()
+            .zip(&y)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        assert!(diff < 1e-9, "faer and nalgebra-sparse disagree by {diff}");
+        // Same pattern, doubled values: the solution halves.
+        let (mut a2, _) = grid_system(40);
+        a2.entries.iter_mut().for_each(|e| e.2 *= 2.0);
+        f.refactor(&a2).unwrap();
+        let z = f.solve(&b);
+        let diff = y
+            .iter()
+            .zip(&z)
+            .map(|(p, q)| (p - 2.0 * q).abs())
+            .fold(0.0, f64::max);
+        assert!(diff < 1e-9);
+        assert!(f.refactor(&SymmetricBuilder::new(3)).is_err());
     }
 
     #[test]
@@ -319,7 +358,9 @@ mod tests {
         let mut a = SymmetricBuilder::new(2);
         a.add(0, 0, 1.0);
         a.add(1, 1, -1.0);
-        let e = SpdSolver::new(&a, &[pt(0.0, 0.0), pt(1.0, 0.0)]).unwrap_err();
+        let e = NalgebraSpd::new(&a, Some(&[pt(0.0, 0.0), pt(1.0, 0.0)])).unwrap_err();
+        assert!(e.to_string().contains("not positive definite"));
+        let e = SpdSolver::new(&a).unwrap_err();
         assert!(e.to_string().contains("not positive definite"));
     }
 
@@ -329,5 +370,178 @@ mod tests {
         let mut o = nested_dissection(&coords, &adjacency(&a));
         o.sort_unstable();
         assert_eq!(o, (0..900).collect::<Vec<_>>());
+    }
+}
+
+/// A sparse Cholesky factorisation `P A P^T = L L^T` by faer: approximate minimum degree
+/// ordering, supernodal numeric phase, run sequentially so results do not depend on the
+/// thread count. The symbolic phase is kept, so a matrix with the same entries and new
+/// values is refactored without redoing it (the regulariser's slider, paper section 3.4).
+#[derive(Debug)]
+pub struct SpdSolver {
+    symbolic: faer::sparse::linalg::cholesky::SymbolicCholesky<usize>,
+    l_values: Vec<f64>,
+    /// CSC (lower triangle) of A, to refactor with new values.
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    /// For each builder entry, its slot in the CSC values (for `refactor`).
+    slot: Vec<usize>,
+    n: usize,
+}
+
+impl SpdSolver {
+    /// Symbolic and numeric factorisation with faer's AMD ordering.
+    pub fn new(matrix: &SymmetricBuilder) -> Result<SpdSolver, Error> {
+        SpdSolver::with_order(matrix, None)
+    }
+
+    /// Symbolic and numeric factorisation; `order[new] = old` replaces AMD when given.
+    pub fn with_order(
+        matrix: &SymmetricBuilder,
+        order: Option<&[usize]>,
+    ) -> Result<SpdSolver, Error> {
+        use faer::sparse::SymbolicSparseColMatRef;
+        use faer::sparse::linalg::cholesky::{
+            CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky,
+        };
+        let n = matrix.n;
+        // Lower-triangle CSC: entries (row >= col), sorted by (col, row), duplicates summed.
+        let mut idx: Vec<usize> = (0..matrix.entries.len()).collect();
+        idx.sort_unstable_by_key(|&k| (matrix.entries[k].1, matrix.entries[k].0));
+        let mut col_ptr = vec![0usize; n + 1];
+        let mut row_idx = Vec::with_capacity(idx.len());
+        let mut slot = vec![0usize; idx.len()];
+        let mut last = None;
+        for &k in &idx {
+            let (i, j, _) = matrix.entries[k];
+            if last != Some((i, j)) {
+                row_idx.push(i as usize);
+                col_ptr[j as usize + 1] += 1;
+                last = Some((i, j));
+            }
+            slot[k] = row_idx.len() - 1;
+        }
+        for c in 0..n {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        let perm_storage;
+        let ord = match order {
+            None => SymmetricOrdering::Amd,
+            Some(o) => {
+                let mut inv = vec![0usize; n];
+                for (new, &old) in o.iter().enumerate() {
+                    inv[old] = new;
+                }
+                perm_storage = (o.to_vec(), inv);
+                SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
+                    &perm_storage.0,
+                    &perm_storage.1,
+                    n,
+                ))
+            }
+        };
+        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+        let symbolic = factorize_symbolic_cholesky(
+            sym,
+            faer::Side::Lower,
+            ord,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|_| Error::Solver {
+            reason: "out of memory in the symbolic factorisation",
+        })?;
+        let mut s = SpdSolver {
+            l_values: vec![0.0; symbolic.len_val()],
+            symbolic,
+            col_ptr,
+            row_idx,
+            slot,
+            n,
+        };
+        s.refactor(matrix)?;
+        Ok(s)
+    }
+
+    /// New values, same pattern: numeric factorisation only. `matrix` must have received the
+    /// same `add` calls, in the same order, as the one this solver was built from (only the
+    /// values may differ).
+    pub fn refactor(&mut self, matrix: &SymmetricBuilder) -> Result<(), Error> {
+        if matrix.n != self.n || matrix.entries.len() != self.slot.len() {
+            return Err(Error::Solver {
+                reason: "refactor needs the same sparsity pattern as the first factorisation",
+            });
+        }
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::sparse::SparseColMatRef;
+        use faer::sparse::SymbolicSparseColMatRef;
+        let mut vals = vec![0.0; self.row_idx.len()];
+        for (k, &(_, _, v)) in matrix.entries.iter().enumerate() {
+            vals[self.slot[k]] += v;
+        }
+        if vals.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Solver {
+                reason: "the system has a non-finite coefficient",
+            });
+        }
+        let sym = SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        );
+        let a = SparseColMatRef::new(sym, &vals);
+        let par = faer::Par::Seq;
+        let mut buf = MemBuffer::new(
+            self.symbolic
+                .factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+        );
+        self.symbolic
+            .factorize_numeric_llt(
+                &mut self.l_values,
+                a,
+                faer::Side::Lower,
+                Default::default(),
+                par,
+                MemStack::new(&mut buf),
+                Default::default(),
+            )
+            .map_err(|_| Error::Solver {
+                reason: "the system is not positive definite",
+            })?;
+        Ok(())
+    }
+
+    /// Solves `A x = b`.
+    pub fn solve(&self, rhs: &[f64]) -> Vec<f64> {
+        self.solve_many(&[rhs]).pop().expect("one right-hand side")
+    }
+
+    /// Solves `A x = b` for several right-hand sides at once.
+    pub fn solve_many(&self, rhs: &[&[f64]]) -> Vec<Vec<f64>> {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::sparse::linalg::cholesky::LltRef;
+        let mut b = faer::Mat::<f64>::zeros(self.n, rhs.len());
+        for (c, r) in rhs.iter().enumerate() {
+            for i in 0..self.n {
+                b[(i, c)] = r[i];
+            }
+        }
+        let par = faer::Par::Seq;
+        let mut buf = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(rhs.len(), par));
+        LltRef::<'_, usize, f64>::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(
+            faer::Conj::No,
+            b.as_mut(),
+            par,
+            MemStack::new(&mut buf),
+        );
+        (0..rhs.len())
+            .map(|c| (0..self.n).map(|i| b[(i, c)]).collect())
+            .collect()
+    }
+
+    /// Non-zeros in L.
+    pub fn factor_nnz(&self) -> usize {
+        self.symbolic.len_val()
     }
 }

@@ -1,1 +1,84 @@
 //! Seeded input generators for embroider's criterion benches.
+//!
+//! Everything here is deterministic: the same seed gives the same region and strokes, so
+//! bench numbers compare across runs and machines.
+
+use embroider_core::{Point, Region, pt};
+use embroider_fields::Stroke;
+use std::f64::consts::TAU;
+
+/// A small deterministic generator (SplitMix64), enough for bench inputs.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator from a seed.
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed)
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[lo, hi)`.
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A feather-vane-like region: a smooth, elongated blob `length_mm` long and half as wide,
+/// with `vertices` outline vertices (the feather's region-2 has 174 at 99 mm).
+pub fn vane_region(vertices: usize, length_mm: f64, seed: u64) -> Region {
+    let mut rng = Rng::new(seed);
+    let harmonics: Vec<(f64, f64)> = (0..4)
+        .map(|_| (rng.range(-0.06, 0.06), rng.range(0.0, TAU)))
+        .collect();
+    let pts: Vec<Point> = (0..vertices)
+        .map(|i| {
+            let t = i as f64 / vertices as f64 * TAU;
+            let mut r = 1.0;
+            for (k, &(a, ph)) in harmonics.iter().enumerate() {
+                r += a * ((k as f64 + 2.0) * t + ph).sin();
+            }
+            pt(
+                0.25 * length_mm * (1.0 + r * t.cos()),
+                0.5 * length_mm * (1.0 + r * t.sin()),
+            )
+        })
+        .collect();
+    Region::new(pts).expect("the generated outline is simple")
+}
+
+/// `count` strokes inside `region`, each 3 mm long, following a gently turning flow (like the
+/// barbs of a feather: diagonal, turning along the length).
+pub fn flow_strokes(region: &Region, count: usize, seed: u64) -> Vec<Stroke> {
+    let mut rng = Rng::new(seed);
+    let b = region.bbox();
+    let mut out = Vec::with_capacity(count);
+    while out.len() < count {
+        let p = pt(rng.range(b.min.x, b.max.x), rng.range(b.min.y, b.max.y));
+        if region.signed_distance(p) > -2.0 {
+            continue;
+        }
+        let angle = 0.6 + 0.8 * (p.y - b.min.y) / b.height() + rng.range(-0.1, 0.1);
+        let d = embroider_core::Vector::new(angle.cos(), angle.sin()) * 3.0;
+        out.push(Stroke::new(p - d * 0.5, p + d * 0.5));
+    }
+    out
+}
+
+/// The feather design of the paper's authors, scaled to `size_mm`, when the shared fixtures
+/// sit beside the checkout (`../shared/fixtures/feather/feather.json`); `None` otherwise.
+pub fn feather(size_mm: f64) -> Option<embroider_fields::LabelmeDesign> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/fixtures/feather/feather.json");
+    let doc = embroider_fields::LabelmeDocument::from_path(&path).ok()?;
+    doc.to_design(&embroider_fields::DesignOptions { size_mm })
+        .ok()
+}

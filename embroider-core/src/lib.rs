@@ -20,13 +20,16 @@
 //! ```
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 
+mod divergence;
 mod error;
 mod field;
 mod geom;
 mod grid;
 mod region;
+mod sampling;
 mod sparse;
 
+pub use divergence::Divergence;
 pub use error::{Error, require_positive, require_range};
 pub use field::{DensityField, DirectionField, Rotated};
 pub use geom::{
@@ -35,4 +38,5 @@ pub use geom::{
 };
 pub use grid::{GridSpec, ScalarGrid, Stencil};
 pub use region::{OutlineHit, OutlinePoint, Region};
+pub use sampling::{BoundarySamples, InteriorSamples, Leaf, sample_boundary, sample_interior};
 pub use sparse::{NalgebraSpd, SpdSolver, SymmetricBuilder, adjacency, nested_dissection};

@@ -30,3 +30,390 @@ impl Stroke {
         (n > 0.0 && n.is_finite()).then(|| d / n)
     }
 }
+
+use crate::Error;
+use embroider_core::DirectionField;
+#[cfg(test)]
+use embroider_core::pt;
+use embroider_core::{
+    Error as CoreError, GridSpec, Region, SpdSolver, SymmetricBuilder, require_positive,
+};
+
+/// Settings of the stroke interpolation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StrokeFieldParams {
+    /// Grid spacing in mm; `None` picks one from the region's size so the system has about
+    /// [`StrokeFieldParams::target_nodes`] unknowns. Default: `None`.
+    pub spacing_mm: Option<f64>,
+    /// Unknowns aimed at when `spacing_mm` is `None`. Default: 6,000 (a direction field from
+    /// a few dozen strokes has no detail finer than that; see docs/algorithm.md).
+    pub target_nodes: usize,
+    /// Weight of a stroke sample against the smoothness energy, per sample. Default: 1,000
+    /// (strokes are reproduced to a fraction of a degree unless they contradict each other).
+    pub stroke_weight: f64,
+    /// Weight of the harmonic (membrane) term added to the biharmonic energy; it damps the
+    /// overshoot of the pure biharmonic between strokes. Default: 0.01.
+    pub membrane_weight: f64,
+    /// Interpolated vectors shorter than this (strokes pulling in opposite directions) leave
+    /// the direction undefined there. Default: 0.05 (stroke samples have length 1).
+    pub min_magnitude: f64,
+}
+
+impl Default for StrokeFieldParams {
+    fn default() -> Self {
+        StrokeFieldParams {
+            spacing_mm: None,
+            target_nodes: 6_000,
+            stroke_weight: 1_000.0,
+            membrane_weight: 0.01,
+            min_magnitude: 0.05,
+        }
+    }
+}
+
+impl StrokeFieldParams {
+    /// Rejects NaN, zero and negative values.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        if let Some(s) = self.spacing_mm {
+            require_positive("spacing_mm", s)?;
+        }
+        require_positive("target_nodes", self.target_nodes as f64)?;
+        require_positive("stroke_weight", self.stroke_weight)?;
+        if !(self.membrane_weight >= 0.0 && self.membrane_weight.is_finite()) {
+            return Err(CoreError::InvalidParameter {
+                name: "membrane_weight",
+                value: self.membrane_weight,
+                reason: "must be a finite number, zero or above",
+            });
+        }
+        embroider_core::require_range("min_magnitude", self.min_magnitude, 0.0, 1.0)
+    }
+}
+
+/// What the interpolation found, for reports and warnings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StrokeFieldReport {
+    /// Grid spacing used, in mm.
+    pub spacing_mm: f64,
+    /// Unknown grid nodes (per vector component).
+    pub nodes: usize,
+    /// Strokes that contributed samples.
+    pub strokes_used: usize,
+    /// Largest angle, in degrees, between a stroke and the field sampled along it.
+    pub max_stroke_error_deg: f64,
+    /// Grid nodes inside the region where the interpolated vector is shorter than
+    /// `min_magnitude` (direction undefined there).
+    pub degenerate_nodes: usize,
+    /// One such node, if any: where opposing strokes cancel out.
+    pub degenerate_at: Option<Point>,
+}
+
+/// A smooth unit direction field over a region, interpolated from strokes.
+///
+/// Method (see docs/algorithm.md, "Direction field from strokes"): the two components of
+/// the stroke directions are interpolated independently on a regular grid restricted to the
+/// cells that meet the region, by minimising the discrete biharmonic energy `|L u|^2` (plus
+/// a small membrane term) with the strokes as soft constraints, then normalised. The grid
+/// graph only links nodes through cells that meet the region, so a stroke in one lobe does
+/// not steer another lobe across a gap. Lookups are bilinear.
+#[derive(Debug, Clone)]
+pub struct StrokeField {
+    spec: GridSpec,
+    inv_spacing: f64,
+    /// Interpolated (unnormalised) vector per node; NaN outside the active cells.
+    values: Vec<[f64; 2]>,
+    min_magnitude: f64,
+    report: StrokeFieldReport,
+}
+
+impl StrokeField {
+    /// Interpolates `strokes` over `region`.
+    pub fn build(
+        region: &Region,
+        strokes: &[Stroke],
+        params: &StrokeFieldParams,
+    ) -> Result<StrokeField, Error> {
+        params.validate()?;
+        let bbox = region.bbox();
+        let spacing = params.spacing_mm.unwrap_or_else(|| {
+            let auto = (region.area() / params.target_nodes as f64).sqrt();
+            auto.clamp(bbox.longest_side() / 1024.0, bbox.longest_side() / 48.0)
+        });
+        let spec = GridSpec::covering(bbox, spacing, 1);
+        let (ncx, ncy) = (spec.nx - 1, spec.ny - 1);
+
+        // Cells meeting the region: a corner inside, or an outline edge passing through.
+        let inside: Vec<bool> = (0..spec.len())
+            .map(|k| region.contains(spec.node(k % spec.nx, k / spec.nx)))
+            .collect();
+        let mut cell_active = vec![false; ncx * ncy];
+        for j in 0..ncy {
+            for i in 0..ncx {
+                let k = spec.index(i, j);
+                cell_active[j * ncx + i] =
+                    inside[k] || inside[k + 1] || inside[k + spec.nx] || inside[k + spec.nx + 1];
+            }
+        }
+        for (a, b) in region.edges() {
+            spec.cells_on_segment(a, b, |i, j| cell_active[j * ncx + i] = true);
+        }
+
+        // Unknowns: corners of active cells.
+        let mut unknown = vec![u32::MAX; spec.len()];
+        let mut n = 0usize;
+        for j in 0..ncy {
+            for i in 0..ncx {
+                if !cell_active[j * ncx + i] {
+                    continue;
+                }
+                let k = spec.index(i, j);
+                for node in [k, k + 1, k + spec.nx, k + spec.nx + 1] {
+                    if unknown[node] == u32::MAX {
+                        unknown[node] = n as u32;
+                        n += 1;
+                    }
+                }
+            }
+        }
+
+        // Graph edges: sides of active cells.
+        let mut nbrs: Vec<Vec<u32>> = vec![Vec::with_capacity(4); n];
+        let mut link = |p: usize, q: usize| {
+            let (a, b) = (unknown[p], unknown[q]);
+            if !nbrs[a as usize].contains(&b) {
+                nbrs[a as usize].push(b);
+                nbrs[b as usize].push(a);
+            }
+        };
+        for j in 0..ncy {
+            for i in 0..ncx {
+                if cell_active[j * ncx + i] {
+                    let k = spec.index(i, j);
+                    link(k, k + 1);
+                    link(k + spec.nx, k + spec.nx + 1);
+                    link(k, k + spec.nx);
+                    link(k + 1, k + spec.nx + 1);
+                }
+            }
+        }
+
+        let mut a = SymmetricBuilder::new(n);
+        let mut row: Vec<(usize, f64)> = Vec::with_capacity(5);
+        for (i, nb) in nbrs.iter().enumerate() {
+            // Biharmonic: |L u|^2 with the graph Laplacian row of node i.
+            row.clear();
+            row.push((i, -(nb.len() as f64)));
+            row.extend(nb.iter().map(|&j| (j as usize, 1.0)));
+            a.add_outer(&row, 1.0);
+            // Membrane: sum over edges of (u_i - u_j)^2, each edge once.
+            for &j in nb.iter().filter(|&&j| (j as usize) > i) {
+                a.add_outer(&[(i, 1.0), (j as usize, -1.0)], params.membrane_weight);
+            }
+            // A vanishing ridge keeps components without strokes solvable (they come out
+            // as zero, that is "undefined", and are reported).
+            a.add(i, i, 1e-9);
+        }
+
+        // Stroke samples as soft constraints on the bilinear interpolant.
+        let mut bx = vec![0.0; n];
+        let mut by = vec![0.0; n];
+        let mut used = 0;
+        let mut samples: Vec<(Point, Vector)> = Vec::new();
+        for s in strokes {
+            let Some(d) = s.direction() else { continue };
+            let steps = (s.length() / (0.5 * spacing)).ceil().max(1.0) as usize;
+            let mut any = false;
+            for k in 0..=steps {
+                let p = s.start + (s.end - s.start) * (k as f64 / steps as f64);
+                if !region.contains(p) {
+                    continue;
+                }
+                let Some(st) = spec.stencil(p) else { continue };
+                let g: Vec<(usize, f64)> =
+                    st.iter().map(|&(k, w)| (unknown[k] as usize, w)).collect();
+                if g.iter().any(|&(u, _)| u == u32::MAX as usize) {
+                    continue;
+                }
+                a.add_outer(&g, params.stroke_weight);
+                for &(u, w) in &g {
+                    bx[u] += params.stroke_weight * w * d.x;
+                    by[u] += params.stroke_weight * w * d.y;
+                }
+                samples.push((p, d));
+                any = true;
+            }
+            used += usize::from(any);
+        }
+        if used == 0 {
+            return Err(Error::NoStrokesInRegion);
+        }
+        let solver = SpdSolver::new(&a).map_err(Error::Interpolation)?;
+        let sol = solver.solve_many(&[&bx, &by]);
+
+        let mut values = vec![[f64::NAN; 2]; spec.len()];
+        for (k, &u) in unknown.iter().enumerate() {
+            if u != u32::MAX {
+                values[k] = [sol[0][u as usize], sol[1][u as usize]];
+            }
+        }
+        let mut field = StrokeField {
+            spec,
+            inv_spacing: 1.0 / spacing,
+            values,
+            min_magnitude: params.min_magnitude,
+            report: StrokeFieldReport {
+                spacing_mm: spacing,
+                nodes: n,
+                strokes_used: used,
+                max_stroke_error_deg: 0.0,
+                degenerate_nodes: 0,
+                degenerate_at: None,
+            },
+        };
+        let mut worst: f64 = 0.0;
+        for &(p, d) in &samples {
+            match field.direction(p) {
+                Some(v) => worst = worst.max(v.dot(&d).clamp(-1.0, 1.0).acos().to_degrees()),
+                None => worst = 180.0,
+            }
+        }
+        field.report.max_stroke_error_deg = worst;
+        for (k, &ins) in inside.iter().enumerate() {
+            let [x, y] = field.values[k];
+            if ins && x.hypot(y) < params.min_magnitude {
+                field.report.degenerate_nodes += 1;
+                field
+                    .report
+                    .degenerate_at
+                    .get_or_insert(spec.node(k % spec.nx, k / spec.nx));
+            }
+        }
+        Ok(field)
+    }
+
+    /// What the interpolation found.
+    pub fn report(&self) -> &StrokeFieldReport {
+        &self.report
+    }
+
+    /// The grid the field lives on.
+    pub fn grid(&self) -> &GridSpec {
+        &self.spec
+    }
+
+    /// The interpolated vector before normalisation, or `None` off the active cells.
+    #[inline]
+    pub fn raw(&self, p: Point) -> Option<Vector> {
+        let s = &self.spec;
+        let gx = (p.x - s.origin.x) * self.inv_spacing;
+        let gy = (p.y - s.origin.y) * self.inv_spacing;
+        let (mx, my) = ((s.nx - 1) as f64, (s.ny - 1) as f64);
+        if !(gx >= 0.0 && gy >= 0.0 && gx <= mx && gy <= my) {
+            return None;
+        }
+        let i = (gx as usize).min(s.nx - 2);
+        let j = (gy as usize).min(s.ny - 2);
+        let (fx, fy) = (gx - i as f64, gy - j as f64);
+        let k = j * s.nx + i;
+        let (a, b, c, d) = (
+            self.values[k],
+            self.values[k + 1],
+            self.values[k + s.nx],
+            self.values[k + s.nx + 1],
+        );
+        let x = (a[0] * (1.0 - fx) + b[0] * fx) * (1.0 - fy) + (c[0] * (1.0 - fx) + d[0] * fx) * fy;
+        let y = (a[1] * (1.0 - fx) + b[1] * fx) * (1.0 - fy) + (c[1] * (1.0 - fx) + d[1] * fx) * fy;
+        // NaN (a node off the active cells) fails this test too.
+        (x.is_finite() && y.is_finite()).then(|| Vector::new(x, y))
+    }
+}
+
+impl DirectionField for StrokeField {
+    /// The unit direction at `p`. Defined on every grid cell that meets the region (so on
+    /// the whole region, border included, and a little beyond); `None` elsewhere and where
+    /// opposing strokes cancel out.
+    #[inline]
+    fn direction(&self, p: Point) -> Option<Vector> {
+        let v = self.raw(p)?;
+        let m = v.norm();
+        (m >= self.min_magnitude).then(|| v / m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rect(w: f64, h: f64) -> Region {
+        Region::new(vec![pt(0.0, 0.0), pt(w, 0.0), pt(w, h), pt(0.0, h)]).unwrap()
+    }
+
+    #[test]
+    fn one_stroke_gives_a_constant_field() {
+        let r = rect(40.0, 20.0);
+        let s = [Stroke::new(pt(10.0, 10.0), pt(20.0, 12.0))];
+        let f = StrokeField::build(&r, &s, &StrokeFieldParams::default()).unwrap();
+        let d = s[0].direction().unwrap();
+        for &(x, y) in &[(0.0, 0.0), (40.0, 20.0), (25.0, 3.0), (39.9, 0.1)] {
+            let v = f.direction(pt(x, y)).unwrap();
+            assert!(v.dot(&d) > 0.9999, "{x} {y} {v:?}");
+        }
+        assert!(f.report().max_stroke_error_deg < 0.1);
+        assert!(f.direction(pt(60.0, 0.0)).is_none());
+    }
+
+    #[test]
+    fn opposing_strokes_are_reported() {
+        let r = rect(40.0, 10.0);
+        let s = [
+            Stroke::new(pt(2.0, 5.0), pt(8.0, 5.0)),
+            Stroke::new(pt(38.0, 5.0), pt(32.0, 5.0)),
+        ];
+        let f = StrokeField::build(&r, &s, &StrokeFieldParams::default()).unwrap();
+        assert!(f.report().degenerate_nodes > 0);
+        let at = f.report().degenerate_at.unwrap();
+        assert!((at.x - 20.0).abs() < 3.0, "{at:?}");
+        assert!(f.direction(pt(20.0, 5.0)).is_none());
+    }
+
+    #[test]
+    fn no_usable_strokes() {
+        let r = rect(10.0, 10.0);
+        let s = [
+            Stroke::new(pt(1.0, 1.0), pt(1.0, 1.0)),
+            Stroke::new(pt(20.0, 1.0), pt(30.0, 1.0)),
+        ];
+        let e = StrokeField::build(&r, &s, &StrokeFieldParams::default()).unwrap_err();
+        assert!(matches!(e, Error::NoStrokesInRegion), "{e}");
+    }
+
+    #[test]
+    fn lobes_do_not_steer_each_other() {
+        // A U shape: two vertical arms 20 mm apart, joined at the bottom. One stroke per arm;
+        // near the top of the right arm, the left arm's stroke is close in a straight line
+        // but far through the region, so the right arm follows its own stroke.
+        let u = Region::new(vec![
+            pt(0.0, 0.0),
+            pt(10.0, 0.0),
+            pt(10.0, 40.0),
+            pt(30.0, 40.0),
+            pt(30.0, 0.0),
+            pt(40.0, 0.0),
+            pt(40.0, 50.0),
+            pt(0.0, 50.0),
+        ])
+        .unwrap();
+        let s = [
+            Stroke::new(pt(5.0, 2.0), pt(5.0, 12.0)),
+            Stroke::new(pt(32.0, 30.0), pt(38.0, 30.0)),
+        ];
+        let f = StrokeField::build(&u, &s, &StrokeFieldParams::default()).unwrap();
+        let right = f.direction(pt(31.0, 2.0)).unwrap();
+        assert!(right.x > 0.98, "{right:?}");
+        let left = f.direction(pt(9.0, 2.0)).unwrap();
+        assert!(left.y > 0.98, "{left:?}");
+        // Where the arms meet, the field blends the two continuously.
+        let corner = f.direction(pt(20.0, 45.0)).unwrap();
+        assert!(corner.x > 0.0 && corner.y > 0.0, "{corner:?}");
+    }
+}

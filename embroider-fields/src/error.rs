@@ -1,0 +1,313 @@
+//! The error type of `embroider-fields`.
+
+use std::path::PathBuf;
+
+/// What can go wrong while reading a Labelme file, building a design from it, or building a
+/// raster field.
+///
+/// Messages are lowercase, have no final period and name the file (`source_name`: the path,
+/// or `<input>` for text without one), the shape (its index in `shapes` and its label) and
+/// the problem, e.g. `feather.json: shape 4 (region-2): outline crosses itself at (12.500,
+/// 40.100) mm (edges 3 and 7)`. Coordinates are design millimetres unless the message says
+/// `px`. Wrapped errors are part of the message, not a [`std::error::Error::source`], so a
+/// chain printer does not repeat them.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// The file could not be read (or written).
+    #[error("{source_name}: cannot read: {reason}")]
+    Io {
+        /// The file.
+        source_name: String,
+        /// What the operating system said.
+        reason: String,
+    },
+    /// The text is not JSON, or stops early.
+    #[error(
+        "{source_name}: {} at line {line}, column {column}: {reason}",
+        json_kind(.truncated)
+    )]
+    Json {
+        /// The file.
+        source_name: String,
+        /// Whether the text ends before the JSON does.
+        truncated: bool,
+        /// Line of the problem (1-based).
+        line: usize,
+        /// Column of the problem (1-based).
+        column: usize,
+        /// What serde_json reported.
+        reason: String,
+    },
+    /// The JSON is valid but is not shaped like a Labelme document (a missing `shapes`, a
+    /// string where a number belongs, ...), outside any one shape.
+    #[error("{source_name}: not a labelme document: {reason}{}", at(.position))]
+    Format {
+        /// The file.
+        source_name: String,
+        /// What serde reported.
+        reason: String,
+        /// Line and column (1-based) of the problem, when known.
+        position: Option<(usize, usize)>,
+    },
+    /// A shape has the wrong JSON types (points that are not pairs of numbers, ...).
+    #[error("{source_name}: shape {index} ({label}): {reason}{}", at(.position))]
+    ShapeFormat {
+        /// The file.
+        source_name: String,
+        /// Index of the shape in `shapes`.
+        index: usize,
+        /// Its label, or `no label` when it has none.
+        label: String,
+        /// What serde reported.
+        reason: String,
+        /// Line and column (1-based) of the problem, when known.
+        position: Option<(usize, usize)>,
+    },
+    /// A label looks like `region-<N>` or `direction-<N>` but its number is malformed
+    /// (a leading zero, or too large).
+    #[error("{source_name}: shape {index} ({label}): {reason}")]
+    MalformedLabel {
+        /// The file.
+        source_name: String,
+        /// Index of the shape in `shapes`.
+        index: usize,
+        /// Its label.
+        label: String,
+        /// What is wrong with the number.
+        reason: String,
+    },
+    /// A region drawn as something other than a polygon, or a stroke drawn as something
+    /// other than a line or line strip.
+    #[error(
+        "{source_name}: shape {index} ({label}): a {role} must be drawn as {expected}, not as shape_type {shape_type:?}"
+    )]
+    WrongShapeType {
+        /// The file.
+        source_name: String,
+        /// Index of the shape in `shapes`.
+        index: usize,
+        /// Its label.
+        label: String,
+        /// `region outline` or `direction stroke`.
+        role: &'static str,
+        /// The shape type found.
+        shape_type: String,
+        /// The shape types allowed.
+        expected: &'static str,
+    },
+    /// A polygon with fewer than 3 points, a line without exactly 2 or a line strip with
+    /// fewer than 2.
+    #[error(
+        "{source_name}: shape {index} ({label}): {shape_type} has {count} {}; {expected}",
+        points_word(.count)
+    )]
+    PointCount {
+        /// The file.
+        source_name: String,
+        /// Index of the shape in `shapes`.
+        index: usize,
+        /// Its label.
+        label: String,
+        /// The shape type.
+        shape_type: String,
+        /// Number of points found.
+        count: usize,
+        /// What the shape type needs.
+        expected: &'static str,
+    },
+    /// A coordinate is not finite or lies more than [`crate::MAX_COORDINATE_PX`] from 0.
+    #[error(
+        "{source_name}: shape {index} ({label}): point {point} ({x}, {y}) px is not a finite coordinate within 1e6 px"
+    )]
+    BadCoordinate {
+        /// The file.
+        source_name: String,
+        /// Index of the shape in `shapes`.
+        index: usize,
+        /// Its label.
+        label: String,
+        /// Index of the point in the shape.
+        point: usize,
+        /// Its x coordinate, in pixels.
+        x: f64,
+        /// Its y coordinate, in pixels.
+        y: f64,
+    },
+    /// No polygon is labelled `region-<N>`.
+    #[error(
+        "{source_name}: no regions: no polygon is labelled region-<N> ({ignored} other shapes ignored)"
+    )]
+    NoRegions {
+        /// The file.
+        source_name: String,
+        /// Number of shapes with other labels.
+        ignored: usize,
+    },
+    /// Two polygons carry the same `region-<N>` label.
+    #[error(
+        "{source_name}: shape {index} ({label}): duplicate region label, shape {first} has it too"
+    )]
+    DuplicateRegion {
+        /// The file.
+        source_name: String,
+        /// Index of the second shape with the label.
+        index: usize,
+        /// The label.
+        label: String,
+        /// Index of the first shape with the label.
+        first: usize,
+    },
+    /// A `direction-<N>` stroke whose region `N` does not exist.
+    #[error(
+        "{source_name}: shape {index} ({label}): stroke for region {region}, but no polygon is labelled region-{region}"
+    )]
+    MissingRegion {
+        /// The file.
+        source_name: String,
+        /// Index of the stroke's shape.
+        index: usize,
+        /// Its label.
+        label: String,
+        /// The region number it names.
+        region: u32,
+    },
+    /// A region with no stroke of non-zero length that reaches into it.
+    #[error(
+        "{source_name}: shape {index} ({label}): region has no usable direction stroke ({zero_length} of zero length, {outside} outside the region); draw a line labelled direction-{region} inside it"
+    )]
+    NoUsableStrokes {
+        /// The file.
+        source_name: String,
+        /// Index of the region's shape.
+        index: usize,
+        /// Its label.
+        label: String,
+        /// The region number.
+        region: u32,
+        /// Stroke segments dropped for zero length.
+        zero_length: usize,
+        /// Stroke segments dropped for lying entirely outside the region.
+        outside: usize,
+    },
+    /// The regions together span no extent to scale to the design size.
+    #[error("{source_name}: the regions span {extent_px} px; nothing to scale to the design size")]
+    Degenerate {
+        /// The file.
+        source_name: String,
+        /// The longest side of the bounding box of all regions, in pixels.
+        extent_px: f64,
+    },
+    /// A region outline is invalid once in millimetres (vertex indices count the vertices
+    /// left after dropping repeated points).
+    #[error("{source_name}: shape {index} ({label}): {outline}")]
+    Outline {
+        /// The file.
+        source_name: String,
+        /// Index of the region's shape.
+        index: usize,
+        /// Its label.
+        label: String,
+        /// What the core found wrong with the outline.
+        outline: embroider_core::Error,
+    },
+    /// `imageData` is not valid base64.
+    #[error("{source_name}: imageData is not valid base64: {reason}")]
+    ImageData {
+        /// The file.
+        source_name: String,
+        /// What the decoder reported.
+        reason: String,
+    },
+    /// The image was asked for but neither the file nor embedded data is available.
+    #[error("{source_name}: {}", missing_image(.image_path, .looked_at))]
+    ImageMissing {
+        /// The file.
+        source_name: String,
+        /// `imagePath` as written in the document.
+        image_path: String,
+        /// Where the image file was looked for, when a path could be resolved.
+        looked_at: Option<PathBuf>,
+    },
+    /// The image file exists but could not be read.
+    #[error("{source_name}: cannot read image {}: {reason}", .path.display())]
+    ImageRead {
+        /// The file.
+        source_name: String,
+        /// The image file.
+        path: PathBuf,
+        /// What the operating system said.
+        reason: String,
+    },
+    /// The document could not be written as JSON (a non-finite coordinate, say).
+    #[error("{source_name}: cannot write JSON: {reason}")]
+    Write {
+        /// The document's source name.
+        source_name: String,
+        /// What went wrong.
+        reason: String,
+    },
+    /// A grid whose geometry does not fit its values (raster fields).
+    #[error("{what} grid: {reason}")]
+    Grid {
+        /// `tone` or `density`.
+        what: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A grid node holding a value outside the allowed range (raster fields).
+    #[error("{what} grid node ({i}, {j}) holds {value}; expected {expected} or NaN")]
+    GridValue {
+        /// `tone` or `density`.
+        what: &'static str,
+        /// Column of the node.
+        i: usize,
+        /// Row of the node.
+        j: usize,
+        /// The value found.
+        value: f64,
+        /// The allowed values.
+        expected: &'static str,
+    },
+    /// The stroke field got no stroke with a non-zero length and a part inside the region.
+    #[error("no usable direction stroke: every stroke has zero length or lies outside the region")]
+    NoStrokesInRegion,
+    /// The stroke interpolation's linear solve failed (should not happen for valid input).
+    #[error("direction field interpolation failed: {0}")]
+    Interpolation(embroider_core::Error),
+    /// An invalid parameter ([`crate::DesignOptions`], a thread width, a clamp, ...).
+    #[error("{0}")]
+    Parameter(#[from] embroider_core::Error),
+}
+
+fn at(position: &Option<(usize, usize)>) -> String {
+    match position {
+        Some((line, column)) => format!(" at line {line}, column {column}"),
+        None => String::new(),
+    }
+}
+
+fn points_word(count: &usize) -> &'static str {
+    if *count == 1 { "point" } else { "points" }
+}
+
+fn json_kind(truncated: &bool) -> &'static str {
+    if *truncated {
+        "truncated JSON"
+    } else {
+        "not valid JSON"
+    }
+}
+
+fn missing_image(image_path: &str, looked_at: &Option<PathBuf>) -> String {
+    match (image_path.is_empty(), looked_at) {
+        (true, _) => "no image: imagePath is empty and no imageData is embedded".to_owned(),
+        (false, Some(p)) => format!(
+            "no image: {image_path} not found at {} and no imageData is embedded",
+            p.display()
+        ),
+        (false, None) => format!(
+            "no image: {image_path} cannot be resolved (no folder known for the document) and no imageData is embedded"
+        ),
+    }
+}

@@ -82,3 +82,69 @@ pub fn feather(size_mm: f64) -> Option<embroider_fields::LabelmeDesign> {
     doc.to_design(&embroider_fields::DesignOptions { size_mm })
         .ok()
 }
+
+/// A smooth flow for engine benches: the direction turns gently along the region (about
+/// 23 degrees over `length_mm` in y); the density swings between `a0` and `a1` lines per mm
+/// as a sine of x with period `period_mm`, so lines start and end throughout.
+#[derive(Debug, Clone, Copy)]
+pub struct BenchFlow {
+    /// Lowest density.
+    pub a0: f64,
+    /// Highest density.
+    pub a1: f64,
+    /// The region's size, mm.
+    pub length_mm: f64,
+    /// Period of the density wave along x, mm.
+    pub period_mm: f64,
+}
+
+impl embroider_core::DirectionField for BenchFlow {
+    fn direction(&self, p: Point) -> Option<embroider_core::Vector> {
+        let t = 0.3 + 0.4 * (p.y / self.length_mm);
+        Some(embroider_core::Vector::new(t.cos(), t.sin()))
+    }
+}
+
+impl embroider_core::DensityField for BenchFlow {
+    fn density(&self, p: Point) -> Option<f64> {
+        let w = (std::f64::consts::TAU * p.x / self.period_mm).sin();
+        Some(self.a0 + (self.a1 - self.a0) * 0.5 * (1.0 + w))
+    }
+}
+
+/// `n` random polylines (horizontal-ish, 20 vertices over 10 mm) in a square sized so the
+/// lines keep a thread-like spacing, and `n` sinks each within 0.5 mm of a random line's
+/// vertex (as the engine's sinks are: where lines must end): an assignment instance.
+pub fn assignment_instance(n: usize, seed: u64) -> (Vec<Vec<Point>>, Vec<Point>) {
+    let mut rng = Rng::new(seed);
+    let side = (n as f64).sqrt() * 2.0;
+    let lines: Vec<Vec<Point>> = (0..n)
+        .map(|_| {
+            let (x, y) = (rng.range(0.0, side), rng.range(0.0, side));
+            let slope = rng.range(-0.2, 0.2);
+            (0..20)
+                .map(|k| pt(x + 0.5 * k as f64, y + slope * 0.5 * k as f64))
+                .collect()
+        })
+        .collect();
+    let sinks = (0..n)
+        .map(|_| {
+            let l = &lines[(rng.next_u64() % n as u64) as usize];
+            let p = l[(rng.next_u64() % l.len() as u64) as usize];
+            pt(p.x + rng.range(-0.5, 0.5), p.y + rng.range(-0.5, 0.5))
+        })
+        .collect();
+    (lines, sinks)
+}
+
+/// The same lines with `n` sinks uniformly at random over the square: a stress case, with
+/// sinks far from every line that stay unassigned.
+pub fn assignment_instance_uniform(n: usize, seed: u64) -> (Vec<Vec<Point>>, Vec<Point>) {
+    let (lines, _) = assignment_instance(n, seed);
+    let mut rng = Rng::new(seed ^ 0xA5A5);
+    let side = (n as f64).sqrt() * 2.0;
+    let sinks = (0..n)
+        .map(|_| pt(rng.range(0.0, side), rng.range(0.0, side)))
+        .collect();
+    (lines, sinks)
+}

@@ -125,7 +125,16 @@ impl Divergence {
                     continue;
                 }
                 let (mut acc, mut cnt) = (0.0, 0);
-                for (di, dj) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)] {
+                for (di, dj) in [
+                    (-1i64, 0i64),
+                    (1, 0),
+                    (0, -1),
+                    (0, 1),
+                    (-1, -1),
+                    (1, -1),
+                    (-1, 1),
+                    (1, 1),
+                ] {
                     let (a, b) = (i as i64 + di, j as i64 + dj);
                     if a >= 0 && b >= 0 && (a as usize) < nx && (b as usize) < ny {
                         let q = b as usize * nx + a as usize;
@@ -186,8 +195,12 @@ impl Divergence {
     /// The node nearest to `p` (clamped to the grid).
     pub fn nearest_node(&self, p: Point) -> usize {
         let s = &self.spec;
-        let i = ((p.x - s.origin.x) / s.spacing).round().clamp(0.0, (s.nx - 1) as f64) as usize;
-        let j = ((p.y - s.origin.y) / s.spacing).round().clamp(0.0, (s.ny - 1) as f64) as usize;
+        let i = ((p.x - s.origin.x) / s.spacing)
+            .round()
+            .clamp(0.0, (s.nx - 1) as f64) as usize;
+        let j = ((p.y - s.origin.y) / s.spacing)
+            .round()
+            .clamp(0.0, (s.ny - 1) as f64) as usize;
         s.index(i, j)
     }
 }

@@ -90,8 +90,17 @@ impl GridSpec {
         let (ncx, ncy) = (self.nx - 1, self.ny - 1);
         let h = self.spacing;
         let hair = h * 1e-9;
-        let row_of = |y: f64| (((y - self.origin.y) / h).floor().max(0.0) as usize).min(ncy - 1);
-        let col_of = |x: f64| (((x - self.origin.x) / h).floor().max(0.0) as usize).min(ncx - 1);
+        // `x.max(0.0) as usize` is floor for the clamped values: no libm call in this hot
+        // path (f64::floor is a function call on baseline x86-64).
+        let row_of = |y: f64| (((y - self.origin.y) / h).max(0.0) as usize).min(ncy - 1);
+        let col_of = |x: f64| (((x - self.origin.x) / h).max(0.0) as usize).min(ncx - 1);
+        // Most segments we see are short: both ends, widened, in one cell.
+        let (c0, c1) = (col_of(a.x.min(b.x) - hair), col_of(a.x.max(b.x) + hair));
+        let (r0, r1) = (row_of(a.y.min(b.y) - hair), row_of(a.y.max(b.y) + hair));
+        if c0 == c1 && r0 == r1 {
+            f(c0, r0);
+            return;
+        }
         let (lo, hi) = if a.y <= b.y { (a, b) } else { (b, a) };
         for r in row_of(lo.y - hair)..=row_of(hi.y + hair) {
             let (xa, xb) = if hi.y == lo.y {

@@ -20,6 +20,7 @@
 //! ```
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 
+mod assign;
 mod divergence;
 mod error;
 mod field;
@@ -28,7 +29,12 @@ mod grid;
 mod region;
 mod sampling;
 mod sparse;
+mod streamlines;
+mod trace;
 
+pub use assign::{
+    AssignParams, Assignment, SparseAssignment, assign_sinks, solve_sparse_assignment, trim,
+};
 pub use divergence::Divergence;
 pub use error::{Error, require_positive, require_range};
 pub use field::{DensityField, DirectionField, Rotated};
@@ -40,3 +46,5 @@ pub use grid::{GridSpec, ScalarGrid, Stencil};
 pub use region::{OutlineHit, OutlinePoint, Region};
 pub use sampling::{BoundarySamples, InteriorSamples, Leaf, sample_boundary, sample_interior};
 pub use sparse::{NalgebraSpd, SpdSolver, SymmetricBuilder, adjacency, nested_dissection};
+pub use streamlines::{EngineParams, EngineStats, Streamline, Streamlines, streamlines};
+pub use trace::{EndReason, SourceKind, TraceParams, trace};

@@ -292,9 +292,44 @@ impl Region {
         self.cum[i % self.vertices.len()]
     }
 
+    /// Whether both points lie in one cell of the edge grid that no edge touches: then the
+    /// segment between them neither meets the outline nor changes side.
+    #[inline]
+    fn same_clear_cell(&self, a: Point, b: Point) -> Option<bool> {
+        match (self.grid.cell_of(a), self.grid.cell_of(b)) {
+            (Some(ca), Some(cb)) if ca == cb && self.grid.cell_edges(ca).is_empty() => {
+                Some(self.grid.status[ca])
+            }
+            _ => None,
+        }
+    }
+
+    /// For a step `a -> b` from a point `a` in the region: where it first meets the outline,
+    /// or `None` when it stays inside. A step that ends outside without touching the outline
+    /// (`a` a rounding error outside it) reports the outline point closest to `b`. This is
+    /// the tracer's one query per step, with a fast path for steps inside one clear cell.
+    pub fn clip_step(&self, a: Point, b: Point) -> Option<OutlineHit> {
+        if self.same_clear_cell(a, b).is_some() {
+            return None;
+        }
+        if let Some(hit) = self.first_crossing(a, b) {
+            return Some(hit);
+        }
+        if self.contains(b) {
+            return None;
+        }
+        Some(OutlineHit {
+            t: 1.0,
+            at: self.closest_point(b),
+        })
+    }
+
     /// Where the segment `a -> b` first meets the outline (smallest parameter along the
     /// segment), or `None` when it does not. Touching counts.
     pub fn first_crossing(&self, a: Point, b: Point) -> Option<OutlineHit> {
+        if self.same_clear_cell(a, b).is_some() {
+            return None;
+        }
         let mut best: Option<(f64, usize, f64)> = None;
         self.grid.for_cells_on_segment(a, b, |cell| {
             for &e in self.grid.cell_edges(cell) {
@@ -455,6 +490,7 @@ fn find_self_intersection(v: &[Point]) -> Result<(), Error> {
 struct EdgeGrid {
     origin: Point,
     cell: f64,
+    inv_cell: f64,
     nx: usize,
     ny: usize,
     /// CSR layout: edges of cell `c` are `ids[start[c]..start[c + 1]]`.
@@ -472,8 +508,9 @@ impl EdgeGrid {
         let n = v.len();
         let w = bbox.width().max(bbox.longest_side() * 1e-3);
         let h = bbox.height().max(bbox.longest_side() * 1e-3);
-        // About four cells per edge, so a cell holds one or two edges on average.
-        let target = (4 * n).clamp(16, 1 << 20) as f64;
+        // About sixteen cells per edge: a thin band of cells along the outline holds the
+        // edges, and most of the inside is edge-free cells where queries take the fast path.
+        let target = (16 * n).clamp(64, 1 << 20) as f64;
         let cell = (w * h / target).sqrt() * 1.000_001;
         let pad = cell * 1e-6;
         let origin = pt(bbox.min.x - pad, bbox.min.y - pad);
@@ -482,6 +519,7 @@ impl EdgeGrid {
         let mut grid = EdgeGrid {
             origin,
             cell,
+            inv_cell: 1.0 / cell,
             nx,
             ny,
             start: Vec::new(),
@@ -530,16 +568,16 @@ impl EdgeGrid {
     }
 
     fn row_of(&self, y: f64) -> usize {
-        (((y - self.origin.y) / self.cell).floor().max(0.0) as usize).min(self.ny - 1)
+        (((y - self.origin.y) * self.inv_cell).max(0.0) as usize).min(self.ny - 1)
     }
 
     fn col_of(&self, x: f64) -> usize {
-        (((x - self.origin.x) / self.cell).floor().max(0.0) as usize).min(self.nx - 1)
+        (((x - self.origin.x) * self.inv_cell).max(0.0) as usize).min(self.nx - 1)
     }
 
     fn cell_of(&self, p: Point) -> Option<usize> {
-        let fx = (p.x - self.origin.x) / self.cell;
-        let fy = (p.y - self.origin.y) / self.cell;
+        let fx = (p.x - self.origin.x) * self.inv_cell;
+        let fy = (p.y - self.origin.y) * self.inv_cell;
         if fx < 0.0 || fy < 0.0 || fx >= self.nx as f64 || fy >= self.ny as f64 {
             return None;
         }

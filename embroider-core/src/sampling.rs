@@ -120,7 +120,7 @@ impl CellMass {
     /// Index range of the cells overlapping `[lo, hi]` along one axis, and the overlap
     /// fraction of a cell.
     fn range(&self, origin: f64, n: usize, lo: f64, hi: f64) -> (usize, usize) {
-        let a = ((lo - origin) / self.h).floor().max(0.0) as usize;
+        let a = ((lo - origin) / self.h).max(0.0) as usize;
         let b = (((hi - origin) / self.h).ceil().max(0.0) as usize).min(n);
         (a.min(n), b)
     }
@@ -135,8 +135,12 @@ impl CellMass {
     fn profile(&self, rect: &BBox, axis: usize) -> (usize, Vec<f64>) {
         let (i0, i1) = self.range(self.x0, self.nx, rect.min.x, rect.max.x);
         let (j0, j1) = self.range(self.y0, self.ny, rect.min.y, rect.max.y);
-        let fx: Vec<f64> = (i0..i1).map(|i| self.overlap(self.x0, i, rect.min.x, rect.max.x)).collect();
-        let fy: Vec<f64> = (j0..j1).map(|j| self.overlap(self.y0, j, rect.min.y, rect.max.y)).collect();
+        let fx: Vec<f64> = (i0..i1)
+            .map(|i| self.overlap(self.x0, i, rect.min.x, rect.max.x))
+            .collect();
+        let fy: Vec<f64> = (j0..j1)
+            .map(|j| self.overlap(self.y0, j, rect.min.y, rect.max.y))
+            .collect();
         let mut prof = vec![0.0; if axis == 0 { i1 - i0 } else { j1 - j0 }];
         for (b, j) in (j0..j1).enumerate() {
             let row = &self.mass[j * self.nx..(j + 1) * self.nx];
@@ -255,9 +259,7 @@ fn split(cells: &CellMass, region: &Region, rect: BBox, out: &mut Vec<Leaf>) {
 /// region; otherwise the nearest such position in the leaf (sub-sampled per cell).
 fn place(cells: &CellMass, region: &Region, rect: &BBox, com: Point) -> Point {
     let ok = |p: Point| {
-        cells
-            .cell_of(p)
-            .is_some_and(|k| cells.mass[k] > 0.0)
+        cells.cell_of(p).is_some_and(|k| cells.mass[k] > 0.0)
             && region.contains(p)
             && rect.contains(p)
     };
@@ -319,7 +321,12 @@ pub struct BoundarySamples {
 /// (its value at the piece's midpoint); the 1-D partition is exact like the 2-D one. A leaf's
 /// source sits at its arclength centre of mass, moved to the nearest inflow piece if that
 /// falls on an outflow gap between two inflow arcs.
-pub fn sample_boundary<V, A>(region: &Region, direction: &V, density: &A, piece: f64) -> BoundarySamples
+pub fn sample_boundary<V, A>(
+    region: &Region,
+    direction: &V,
+    density: &A,
+    piece: f64,
+) -> BoundarySamples
 where
     V: DirectionField + ?Sized,
     A: DensityField + ?Sized,
@@ -349,7 +356,16 @@ where
     if count >= 1.0 {
         let scale = count / inflow;
         let masses: Vec<f64> = pieces.iter().map(|p| p.1 * p.2 * scale).collect();
-        split_curve(region, &pieces, &masses, 0, pieces.len(), 0.0, 1.0, &mut points);
+        split_curve(
+            region,
+            &pieces,
+            &masses,
+            0,
+            pieces.len(),
+            0.0,
+            1.0,
+            &mut points,
+        );
     }
     BoundarySamples {
         points,
@@ -359,7 +375,13 @@ where
 }
 
 /// `Z` at an outline point, or just inside it where a field is undefined on the outline.
-fn flux_field<V, A>(direction: &V, density: &A, m: Point, n: crate::Vector, piece: f64) -> crate::Vector
+fn flux_field<V, A>(
+    direction: &V,
+    density: &A,
+    m: Point,
+    n: crate::Vector,
+    piece: f64,
+) -> crate::Vector
 where
     V: DirectionField + ?Sized,
     A: DensityField + ?Sized,
@@ -409,29 +431,25 @@ fn split_curve(
                 ws += mk * (pieces[k].0 + pieces[k].1 * (lo + 0.5 * sh));
             }
         }
-        let mut s = ws / w;
-        // On an outflow gap between two inflow arcs: move to the nearest inflow piece.
-        let here = (k0..k1).find(|&k| {
+        let s = ws / w;
+        // The inflow piece holding the centre of mass, or the nearest one when it falls on
+        // an outflow gap between two inflow arcs; the source goes strictly inside that
+        // piece, so it never lands on a vertex shared with an outflow edge.
+        let mut best = (f64::INFINITY, s);
+        for k in k0..k1 {
             let (lo, sh) = share(k);
-            let a = pieces[k].0 + pieces[k].1 * lo;
-            s >= a && s <= a + pieces[k].1 * sh
-        });
-        if here.is_none_or(|k| masses[k] <= 0.0) {
-            let mut best = (f64::INFINITY, s);
-            for k in k0..k1 {
-                let (lo, sh) = share(k);
-                if masses[k] <= 0.0 || sh <= 0.0 {
-                    continue;
-                }
-                let a = pieces[k].0 + pieces[k].1 * lo;
-                let b = a + pieces[k].1 * sh;
-                let c = s.clamp(a, b);
-                if (c - s).abs() < best.0 {
-                    best = ((c - s).abs(), c);
-                }
+            if masses[k] <= 0.0 || sh <= 0.0 {
+                continue;
             }
-            s = best.1;
+            let a = pieces[k].0 + pieces[k].1 * lo;
+            let b = a + pieces[k].1 * sh;
+            let margin = 1e-6 * (b - a);
+            let c = s.clamp(a + margin, b - margin);
+            if (c - s).abs() < best.0 {
+                best = ((c - s).abs(), c);
+            }
         }
+        let s = best.1;
         out.push(region.point_at(s));
         return;
     }
@@ -443,7 +461,16 @@ fn split_curve(
         if mk > 0.0 && acc + mk >= target {
             let f = lo + sh * ((target - acc) / mk).clamp(0.0, 1.0);
             // First part: [k0, k] up to f; second: [k, k1) from f.
-            split_curve(region, pieces, masses, k0, k + 1, f0, if k + 1 == k1 { f.min(f1) } else { f }, out);
+            split_curve(
+                region,
+                pieces,
+                masses,
+                k0,
+                k + 1,
+                f0,
+                if k + 1 == k1 { f.min(f1) } else { f },
+                out,
+            );
             let g0 = if k == k0 { f.max(f0) } else { f };
             split_curve(region, pieces, masses, k, k1, g0, f1, out);
             return;

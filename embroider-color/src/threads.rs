@@ -55,7 +55,10 @@ impl Catalogue {
 fn parse_builtin(name: &str, brand: &str, text: &str) -> Catalogue {
     let mut threads = Vec::new();
     let mut indices = Vec::new();
-    for line in text.lines().filter(|l| !l.starts_with('#') && !l.trim().is_empty()) {
+    for line in text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+    {
         let f: Vec<&str> = line.split(',').collect();
         let hex = f[3].trim_start_matches('#');
         let v = u32::from_str_radix(hex, 16).expect("built-in table holds valid colours");
@@ -65,7 +68,9 @@ fn parse_builtin(name: &str, brand: &str, text: &str) -> Catalogue {
             name: f[2].to_string(),
             rgb: [(v >> 16) as u8, (v >> 8) as u8, v as u8],
         });
-        indices.push(Some(f[0].parse().expect("built-in table holds valid indices")));
+        indices.push(Some(
+            f[0].parse().expect("built-in table holds valid indices"),
+        ));
     }
     Catalogue {
         name: name.to_string(),
@@ -88,6 +93,9 @@ mod tests {
         assert_eq!(black.rgb, [0, 0, 0]);
         let jef = Catalogue::janome_jef();
         assert_eq!(jef.threads.len(), 78);
-        assert_eq!(jef.nearest_rgb([250, 250, 250]).map(|i| jef.indices[i]), Some(Some(2)));
+        assert_eq!(
+            jef.nearest_rgb([250, 250, 250]).map(|i| jef.indices[i]),
+            Some(Some(2))
+        );
     }
 }

@@ -1,6 +1,38 @@
 //! From streamlines to machine files (paper section 3.5 and after).
 //!
-//! Planned content: joining streamlines into one path per layer, stitch planning, the
-//! `Design` model, DST/EXP/PES/JEF writers and readers, previews, quality metrics, and the
-//! whole-design pipeline. Nothing is public yet.
+//! So far: the [`Design`] model (threads, colour blocks and stitch records in design
+//! millimetres, y down) and the machine formats that read and write it: Tajima DST, Melco
+//! EXP, Brother PES (version 1 with its PEC block) and Janome JEF. Joining, stitch planning,
+//! previews, quality metrics and the whole-design pipeline come later.
+//!
+//! ```
+//! use embroider_stitch::{Design, Format};
+//! use embroider_core::pt;
+//!
+//! let mut design = Design::default();
+//! design.jump_to(pt(-5.0, 0.0));
+//! design.stitch_to(pt(-5.0, 0.0));
+//! design.stitch_to(pt(20.0, 0.0)); // longer than a DST record: split into 3 stitches
+//! design.end();
+//!
+//! let mut bytes = Vec::new();
+//! Format::Dst.write(&design, &mut bytes)?;
+//! let read = Format::Dst.read(&bytes[..])?;
+//! assert_eq!(read.counts().stitches, 4);
+//! assert_eq!(read.stitches, Format::Dst.quantize(&design)?.stitches);
+//! # Ok::<(), embroider_stitch::Error>(())
+//! ```
 #![deny(clippy::print_stdout, clippy::print_stderr)]
+
+mod design;
+mod error;
+mod formats;
+
+pub use design::{
+    ColorBlock, Command, CommandCounts, Design, MAX_COORDINATE_MM, Stitch, StitchLengths,
+    placeholder_thread,
+};
+pub use error::Error;
+pub use formats::{
+    Format, read_dst, read_exp, read_jef, read_pes, write_dst, write_exp, write_jef, write_pes,
+};

@@ -27,10 +27,12 @@ mod field;
 mod geom;
 mod grid;
 mod region;
+mod regularize;
 mod sampling;
 mod sparse;
 mod streamlines;
 mod trace;
+mod triangulate;
 
 pub use assign::{
     AssignParams, Assignment, SparseAssignment, assign_sinks, solve_sparse_assignment, trim,
@@ -44,7 +46,12 @@ pub use geom::{
 };
 pub use grid::{GridSpec, ScalarGrid, Stencil};
 pub use region::{OutlineHit, OutlinePoint, Region};
+pub use regularize::{
+    DensityEdge, Energy, RegularizeParams, Regularized, Regularizer, TRADE_OFF_DECADES, Weights,
+    regularize,
+};
 pub use sampling::{BoundarySamples, InteriorSamples, Leaf, sample_boundary, sample_interior};
 pub use sparse::{NalgebraSpd, SpdSolver, SymmetricBuilder, adjacency, nested_dissection};
 pub use streamlines::{EngineParams, EngineStats, Streamline, Streamlines, streamlines};
 pub use trace::{EndReason, SourceKind, TraceParams, trace};
+pub use triangulate::{LineTriangulation, VertexRef, triangulate_lines};

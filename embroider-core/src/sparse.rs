@@ -62,6 +62,25 @@ impl SymmetricBuilder {
         }
     }
 
+    /// Number of `add` calls recorded (entries before summing duplicates).
+    pub fn entries_len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// A copy with the same entries, in the same order, and values `f(entry, value)`: the same
+    /// sparsity pattern for [`SpdSolver::refactor`], with new values.
+    pub fn with_values(&self, mut f: impl FnMut(usize, f64) -> f64) -> SymmetricBuilder {
+        SymmetricBuilder {
+            n: self.n,
+            entries: self
+                .entries
+                .iter()
+                .enumerate()
+                .map(|(k, &(i, j, v))| (i, j, f(k, v)))
+                .collect(),
+        }
+    }
+
     /// Matrix-vector product, for residual checks and tests.
     pub fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
         let mut y = vec![0.0; self.n];
@@ -406,8 +425,34 @@ impl SpdSolver {
         };
         let n = matrix.n;
         // Lower-triangle CSC: entries (row >= col), sorted by (col, row), duplicates summed.
-        let mut idx: Vec<usize> = (0..matrix.entries.len()).collect();
-        idx.sort_unstable_by_key(|&k| (matrix.entries[k].1, matrix.entries[k].0));
+        // Two stable counting sorts (by row, then by column): linear in the entries, where a
+        // comparison sort of a million entries cost more than the numeric factorisation.
+        let entries = &matrix.entries;
+        let mut by_row = vec![0usize; entries.len()];
+        let mut cnt = vec![0usize; n + 1];
+        for &(i, _, _) in entries {
+            cnt[i as usize + 1] += 1;
+        }
+        for r in 0..n {
+            cnt[r + 1] += cnt[r];
+        }
+        for (k, &(i, _, _)) in entries.iter().enumerate() {
+            by_row[cnt[i as usize]] = k;
+            cnt[i as usize] += 1;
+        }
+        let mut idx = vec![0usize; entries.len()];
+        cnt.iter_mut().for_each(|c| *c = 0);
+        for &(_, j, _) in entries {
+            cnt[j as usize + 1] += 1;
+        }
+        for c in 0..n {
+            cnt[c + 1] += cnt[c];
+        }
+        for &k in &by_row {
+            let j = entries[k].1 as usize;
+            idx[cnt[j]] = k;
+            cnt[j] += 1;
+        }
         let mut col_ptr = vec![0usize; n + 1];
         let mut row_idx = Vec::with_capacity(idx.len());
         let mut slot = vec![0usize; idx.len()];
@@ -445,7 +490,13 @@ impl SpdSolver {
             sym,
             faer::Side::Lower,
             ord,
-            CholeskySymbolicParams::default(),
+            CholeskySymbolicParams {
+                // faer's automatic choice picks its simplicial kernel for our sparser systems,
+                // which measured 5x slower than the supernodal one on them.
+                supernodal_flop_ratio_threshold:
+                    faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
+                ..CholeskySymbolicParams::default()
+            },
         )
         .map_err(|_| Error::Solver {
             reason: "out of memory in the symbolic factorisation",
@@ -471,12 +522,34 @@ impl SpdSolver {
                 reason: "refactor needs the same sparsity pattern as the first factorisation",
             });
         }
-        use faer::dyn_stack::{MemBuffer, MemStack};
-        use faer::sparse::SparseColMatRef;
-        use faer::sparse::SymbolicSparseColMatRef;
         let mut vals = vec![0.0; self.row_idx.len()];
         for (k, &(_, _, v)) in matrix.entries.iter().enumerate() {
             vals[self.slot[k]] += v;
+        }
+        self.refactor_values(&vals)
+    }
+
+    /// Where each `add` call of the builder this solver was made from landed among the
+    /// stored (summed) values: entry `k` adds to `values[slots()[k]]`.
+    pub fn slots(&self) -> &[usize] {
+        &self.slot
+    }
+
+    /// Number of stored values of the matrix (its lower triangle, duplicates summed).
+    pub fn stored_len(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    /// Numeric refactorisation from the stored values directly (see [`SpdSolver::slots`]):
+    /// the cheapest slider move, with no builder to copy.
+    pub fn refactor_values(&mut self, vals: &[f64]) -> Result<(), Error> {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::sparse::SparseColMatRef;
+        use faer::sparse::SymbolicSparseColMatRef;
+        if vals.len() != self.row_idx.len() {
+            return Err(Error::Solver {
+                reason: "refactor needs the same sparsity pattern as the first factorisation",
+            });
         }
         if vals.iter().any(|v| !v.is_finite()) {
             return Err(Error::Solver {
@@ -490,7 +563,7 @@ impl SpdSolver {
             None,
             &self.row_idx,
         );
-        let a = SparseColMatRef::new(sym, &vals);
+        let a = SparseColMatRef::new(sym, vals);
         let par = faer::Par::Seq;
         let mut buf = MemBuffer::new(
             self.symbolic

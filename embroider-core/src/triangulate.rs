@@ -1,0 +1,178 @@
+//! The constrained Delaunay triangulation over streamline vertices (paper section 3.4,
+//! Figure 8): every streamline segment is a constraint, and the other edges joining two
+//! different lines are the candidate density edges `D`.
+
+use crate::error::Error;
+use crate::geom::Point;
+use spade::{ConstrainedDelaunayTriangulation, HasPosition, Triangulation as _};
+
+/// A vertex of a streamline: line index and position along it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct VertexRef {
+    /// The line.
+    pub line: u32,
+    /// The vertex's index in that line.
+    pub index: u32,
+}
+
+/// The triangulation's edges, by kind.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LineTriangulation {
+    /// All vertices, line by line (`offsets[l]..offsets[l + 1]` are line `l`'s).
+    pub vertices: Vec<VertexRef>,
+    /// Where each line's vertices start in `vertices`; one more entry than lines.
+    pub offsets: Vec<usize>,
+    /// Edges of the triangulation that join two different lines, as indices into
+    /// `vertices` (smaller first), sorted. Not yet filtered for density.
+    pub cross_edges: Vec<(u32, u32)>,
+    /// Vertices left out of the triangulation because they (nearly) coincide with a vertex
+    /// already in it.
+    pub merged: usize,
+    /// Streamline segments that could not be made constraints because they cross another
+    /// line's segment.
+    pub skipped_constraints: usize,
+}
+
+impl LineTriangulation {
+    /// The flat index of `line`'s vertex `index`.
+    pub fn flat(&self, line: usize, index: usize) -> usize {
+        self.offsets[line] + index
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Vtx {
+    p: spade::Point2<f64>,
+    id: u32,
+}
+
+impl HasPosition for Vtx {
+    type Scalar = f64;
+    fn position(&self) -> spade::Point2<f64> {
+        self.p
+    }
+}
+
+/// Triangulates the vertices of `lines` with every segment as a constraint.
+///
+/// Never panics on awkward input: a vertex at the position of one already in the
+/// triangulation is left out (it stays an unknown of the regulariser but takes no part in
+/// density edges), segments shorter than `merge_tolerance` are not constraints, and a segment
+/// that would cross an existing constraint (lines touching or crossing) is skipped rather
+/// than forced, with both counted in the result.
+pub fn triangulate_lines(
+    lines: &[Vec<Point>],
+    merge_tolerance: f64,
+) -> Result<LineTriangulation, Error> {
+    let mut vertices = Vec::new();
+    let mut offsets = Vec::with_capacity(lines.len() + 1);
+    for (l, line) in lines.iter().enumerate() {
+        offsets.push(vertices.len());
+        for k in 0..line.len() {
+            vertices.push(VertexRef {
+                line: l as u32,
+                index: k as u32,
+            });
+        }
+    }
+    offsets.push(vertices.len());
+    let pos = |v: &VertexRef| lines[v.line as usize][v.index as usize];
+
+    let mut input = Vec::with_capacity(vertices.len());
+    for (k, v) in vertices.iter().enumerate() {
+        let p = pos(v);
+        if !p.x.is_finite() || !p.y.is_finite() {
+            return Err(Error::NonFinite {
+                index: k,
+                x: p.x,
+                y: p.y,
+            });
+        }
+        input.push(Vtx {
+            p: spade::Point2::new(p.x, p.y),
+            id: k as u32,
+        });
+    }
+    // Streamline segments as constraints, loaded in bulk (much faster than one by one).
+    // Segments that would cross an existing constraint are skipped and counted.
+    let mut edges = Vec::with_capacity(vertices.len());
+    for (l, line) in lines.iter().enumerate() {
+        for k in 0..line.len().saturating_sub(1) {
+            if (line[k + 1] - line[k]).norm() > merge_tolerance.max(0.0) {
+                edges.push([offsets[l] + k, offsets[l] + k + 1]);
+            }
+        }
+    }
+    let mut skipped = 0;
+    let cdt = ConstrainedDelaunayTriangulation::<Vtx>::try_bulk_load_cdt(input, edges, |_| {
+        skipped += 1
+    })
+    .map_err(|_| Error::Solver {
+        reason: "the streamline vertices cannot be triangulated (non-finite or huge coordinates)",
+    })?;
+    // Vertices that coincide with one already in the triangulation are left out by spade.
+    let merged = vertices.len() - cdt.num_vertices();
+    let mut cross_edges: Vec<(u32, u32)> = Vec::new();
+    for e in cdt.undirected_edges() {
+        if cdt.is_constraint_edge(e.fix()) {
+            continue;
+        }
+        let [a, b] = e.vertices();
+        let (a, b) = (a.data().id, b.data().id);
+        if vertices[a as usize].line != vertices[b as usize].line {
+            cross_edges.push((a.min(b), a.max(b)));
+        }
+    }
+    cross_edges.sort_unstable();
+    Ok(LineTriangulation {
+        vertices,
+        offsets,
+        cross_edges,
+        merged,
+        skipped_constraints: skipped,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::pt;
+
+    #[test]
+    fn parallel_lines_are_linked_across() {
+        let lines: Vec<Vec<Point>> = (0..3)
+            .map(|k| (0..11).map(|i| pt(i as f64, k as f64 * 0.5)).collect())
+            .collect();
+        let t = triangulate_lines(&lines, 1e-9).unwrap();
+        assert_eq!(t.vertices.len(), 33);
+        assert_eq!(t.skipped_constraints, 0);
+        // Every cross edge joins neighbouring lines, never line 0 with line 2.
+        for &(a, b) in &t.cross_edges {
+            let (la, lb) = (t.vertices[a as usize].line, t.vertices[b as usize].line);
+            assert_eq!(la.abs_diff(lb), 1);
+        }
+        assert!(t.cross_edges.len() >= 2 * 20);
+    }
+
+    #[test]
+    fn awkward_input_does_not_panic() {
+        let lines = vec![
+            vec![pt(0.0, 0.0), pt(2.0, 2.0)],
+            // Crosses the first line.
+            vec![pt(0.0, 2.0), pt(2.0, 0.0)],
+            // Duplicates and collinear runs.
+            vec![
+                pt(0.0, 0.0),
+                pt(1.0, 0.0),
+                pt(1.0 + 1e-12, 0.0),
+                pt(3.0, 0.0),
+            ],
+            vec![pt(5.0, 5.0)],
+        ];
+        let t = triangulate_lines(&lines, 1e-9).unwrap();
+        assert_eq!(t.skipped_constraints, 1);
+        // The exact duplicate of (0, 0) is merged; the one 1e-12 away stays (spade's
+        // predicates are exact), its zero-length segment is no constraint.
+        assert_eq!(t.merged, 1);
+    }
+}

@@ -61,6 +61,19 @@ fn engine(c: &mut Criterion) {
                 )
             })
         });
+        if n <= 5000 {
+            // Stress: sinks uniformly at random, many far from every line.
+            let (lines, sinks) = assignment_instance_uniform(n, 5);
+            g.bench_with_input(BenchmarkId::new("uniform-sinks", n), &n, |b, _| {
+                b.iter(|| {
+                    assign_sinks(
+                        black_box(&lines),
+                        black_box(&sinks),
+                        &AssignParams::default(),
+                    )
+                })
+            });
+        }
     }
     g.finish();
 }

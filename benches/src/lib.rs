@@ -148,3 +148,29 @@ pub fn assignment_instance_uniform(n: usize, seed: u64) -> (Vec<Vec<Point>>, Vec
         .collect();
     (lines, sinks)
 }
+
+/// A regulariser instance with about `vertices` vertices at 0.4 mm spacing: wavy, roughly
+/// horizontal lines 0.5 mm apart (jittered so the density term has work to do) filling a
+/// rectangle with a 2:1 aspect ratio. Returns the region and the lines.
+pub fn regularizer_instance(vertices: usize, seed: u64) -> (Region, Vec<Vec<Point>>) {
+    let mut rng = Rng::new(seed);
+    // n lines of m vertices, m = 2 n * (0.5 / 0.4) so the box is twice as wide as tall.
+    let n = ((vertices as f64) / 2.5).sqrt().max(2.0) as usize;
+    let m = (vertices / n).max(2);
+    let (w, h) = ((m - 1) as f64 * 0.4, (n + 1) as f64 * 0.5);
+    let region = Region::new(vec![pt(0.0, 0.0), pt(w, 0.0), pt(w, h), pt(0.0, h)])
+        .expect("a rectangle is simple");
+    let lines = (0..n)
+        .map(|k| {
+            let y0 = (k + 1) as f64 * 0.5 + rng.range(-0.15, 0.15);
+            let phase = rng.range(0.0, TAU);
+            (0..m)
+                .map(|i| {
+                    let x = i as f64 * 0.4;
+                    pt(x, y0 + 0.05 * (x * 0.3 + phase).sin())
+                })
+                .collect()
+        })
+        .collect();
+    (region, lines)
+}

@@ -1,4 +1,7 @@
-//! Threads and thread catalogues.
+//! Threads and thread catalogues: the machine charts shipped with the crate (colour tables
+//! taken from pyembroidery, MIT licence; see the headers of `src/data/*.csv`).
+
+use crate::color::Color;
 
 /// One embroidery thread: a brand's product with its colour.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -25,7 +28,73 @@ pub struct Catalogue {
     pub indices: Vec<Option<u8>>,
 }
 
+impl Thread {
+    /// The thread's colour.
+    pub fn color(&self) -> Color {
+        Color::from_srgb8(self.rgb)
+    }
+
+    /// `#RRGGBB`.
+    pub fn hex(&self) -> String {
+        let [r, g, b] = self.rgb;
+        format!("#{r:02X}{g:02X}{b:02X}")
+    }
+}
+
+/// Names accepted by [`Catalogue::builtin`], in a stable order.
+pub const BUILTIN_CATALOGUES: [&str; 4] = ["brother", "janome", "husqvarna-hus", "husqvarna-shv"];
+
 impl Catalogue {
+    /// A catalogue without machine indices (a user palette).
+    pub fn new(name: impl Into<String>, threads: Vec<Thread>) -> Catalogue {
+        let indices = vec![None; threads.len()];
+        Catalogue {
+            name: name.into(),
+            threads,
+            indices,
+        }
+    }
+
+    /// A built-in chart by name (see [`BUILTIN_CATALOGUES`]), or `None`.
+    pub fn builtin(name: &str) -> Option<Catalogue> {
+        match name {
+            "brother" => Some(Catalogue::brother_pec()),
+            "janome" => Some(Catalogue::janome_jef()),
+            "husqvarna-hus" => Some(Catalogue::husqvarna_hus()),
+            "husqvarna-shv" => Some(Catalogue::husqvarna_shv()),
+            _ => None,
+        }
+    }
+
+    /// Number of threads.
+    pub fn len(&self) -> usize {
+        self.threads.len()
+    }
+
+    /// Whether the catalogue holds no thread.
+    pub fn is_empty(&self) -> bool {
+        self.threads.is_empty()
+    }
+
+    /// The Husqvarna Viking HUS chart (29 colours); indices 0 to 28 as HUS files store them.
+    pub fn husqvarna_hus() -> Catalogue {
+        parse_builtin(
+            "husqvarna-hus",
+            "Husqvarna Viking",
+            include_str!("data/husqvarna_hus.csv"),
+        )
+    }
+
+    /// The Husqvarna Viking SHV chart (28 colours; the chart's unassigned slots left out);
+    /// indices as SHV files store them.
+    pub fn husqvarna_shv() -> Catalogue {
+        parse_builtin(
+            "husqvarna-shv",
+            "Husqvarna Viking",
+            include_str!("data/husqvarna_shv.csv"),
+        )
+    }
+
     /// The Brother PEC 64-colour chart; indices 1 to 64 as PES/PEC files store them.
     pub fn brother_pec() -> Catalogue {
         parse_builtin("brother", "Brother", include_str!("data/brother_pec.csv"))
@@ -83,6 +152,100 @@ fn parse_builtin(name: &str, brand: &str, text: &str) -> Catalogue {
 mod tests {
     use super::*;
 
+    fn all_builtins() -> Vec<Catalogue> {
+        BUILTIN_CATALOGUES
+            .iter()
+            .map(|n| Catalogue::builtin(n).unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn names_agree_with_colours() {
+        for cat in all_builtins() {
+            for t in &cat.threads {
+                let lab = t.color().lab();
+                let chroma = lab.a.hypot(lab.b);
+                let hue = lab.b.atan2(lab.a).to_degrees().rem_euclid(360.0);
+                let name = t.name.to_lowercase();
+                let what = format!("{} {} {} {}", cat.name, t.code, t.name, t.hex());
+                if name.contains("black") {
+                    assert!(lab.l < 15.0, "{what}: L* {}", lab.l);
+                }
+                if name.contains("white") {
+                    assert!(
+                        lab.l > 90.0 && chroma < 12.0,
+                        "{what}: L* {} C* {chroma}",
+                        lab.l
+                    );
+                }
+                if ["gray", "grey", "silver", "pewter"]
+                    .iter()
+                    .any(|g| name.contains(g))
+                {
+                    // Warm and cool greys ("Beige Gray", "Warm Gray") carry some chroma.
+                    assert!(chroma < 20.0, "{what}: C* {chroma}");
+                }
+                // "Dark X" is darker, "Light X" lighter and "Pale X" less saturated than "X"
+                // in the same chart.
+                let base = |prefix: &str| {
+                    name.strip_prefix(prefix)
+                        .and_then(|b| cat.threads.iter().find(|u| u.name.to_lowercase() == b))
+                        .map(|u| u.color().lab())
+                };
+                if let Some(u) = base("dark ") {
+                    assert!(lab.l < u.l, "{what}: L* {} not below {}", lab.l, u.l);
+                }
+                if let Some(u) = base("light ") {
+                    assert!(lab.l > u.l, "{what}: L* {} not above {}", lab.l, u.l);
+                }
+                if let Some(u) = base("pale ") {
+                    let cu = u.a.hypot(u.b);
+                    assert!(chroma < cu, "{what}: C* {chroma} not below {cu}");
+                }
+                let hue_in = |lo: f64, hi: f64| {
+                    if lo <= hi {
+                        (lo..=hi).contains(&hue)
+                    } else {
+                        hue >= lo || hue <= hi
+                    }
+                };
+                match name.as_str() {
+                    "red" => assert!(hue_in(10.0, 50.0) && chroma > 50.0, "{what}: h {hue}"),
+                    "yellow" => assert!(hue_in(80.0, 110.0) && chroma > 50.0, "{what}: h {hue}"),
+                    "green" => assert!(hue_in(110.0, 180.0) && chroma > 30.0, "{what}: h {hue}"),
+                    "blue" => assert!(hue_in(230.0, 320.0) && chroma > 30.0, "{what}: h {hue}"),
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn no_duplicates() {
+        for cat in all_builtins() {
+            assert_eq!(cat.threads.len(), cat.indices.len());
+            let mut codes: Vec<&str> = cat.threads.iter().map(|t| t.code.as_str()).collect();
+            codes.sort_unstable();
+            let n = codes.len();
+            codes.dedup();
+            assert_eq!(codes.len(), n, "{}: repeated code", cat.name);
+            let mut idx: Vec<u8> = cat.indices.iter().map(|i| i.unwrap()).collect();
+            idx.sort_unstable();
+            idx.dedup();
+            assert_eq!(idx.len(), n, "{}: repeated index", cat.name);
+            for (i, a) in cat.threads.iter().enumerate() {
+                for b in &cat.threads[i + 1..] {
+                    assert!(
+                        !(a.name == b.name && a.rgb == b.rgb),
+                        "{}: {} listed twice",
+                        cat.name,
+                        a.name
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn builtin_charts_parse() {
         let pec = Catalogue::brother_pec();
@@ -91,6 +254,9 @@ mod tests {
         assert_eq!(pec.indices[63], Some(64));
         let black = pec.threads.iter().find(|t| t.name == "Black").unwrap();
         assert_eq!(black.rgb, [0, 0, 0]);
+        assert_eq!(Catalogue::husqvarna_hus().len(), 29);
+        assert_eq!(Catalogue::husqvarna_shv().len(), 28);
+        assert!(Catalogue::builtin("nope").is_none());
         let jef = Catalogue::janome_jef();
         assert_eq!(jef.threads.len(), 78);
         assert_eq!(

@@ -1,0 +1,590 @@
+//! The design-level thread budget: a machine holds about 10 threads (paper section 3, "can
+//! typically load only up to 10 colors"), so the regions' threads are chosen jointly so the
+//! whole design uses at most `max_threads` distinct threads.
+//!
+//! Problem: choose a set `S` of at most `K` threads minimising
+//! `F(S) = sum_r w_r min E_r(t1, t2)` over ordered distinct pairs in `S` (two-colour regions)
+//! or `min dE00(s, t)` over `S` (flat regions). With flat regions only this is the k-median
+//! problem, which is NP-hard, so the search is a deterministic heuristic:
+//!
+//! 1. every region's unconstrained optimum (the exact pair search of [`Matcher`]); if the
+//!    union `U` of their threads fits the budget, that is the answer (loss 0);
+//! 2. a candidate pool: `U` plus, per region, the `candidates` threads nearest to each of its
+//!    colours;
+//! 3. greedy drop: starting from `S = U`, remove the thread whose removal raises `F` least,
+//!    until `|S| = K` (ties: the smallest thread index);
+//! 4. swap local search: try replacing each thread of `S` by each pool thread outside it,
+//!    apply the best improving swap, repeat until none improves or `max_rounds` is reached.
+//!
+//! The result reports `F` with the budget and the unconstrained total, their difference
+//! being the loss the budget costs.
+
+use crate::color::{Color, contrast_from_luminance};
+use crate::error::Error;
+use crate::matching::{MatchParams, Matcher, best_pair_in};
+use crate::pca::RegionTone;
+use crate::threads::{Catalogue, Thread};
+use embroider_core::{require_positive, require_range};
+
+/// The colours of one region, as the budget sees them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RegionColors {
+    /// Background colour `s1`.
+    pub s1: Color,
+    /// Foreground colour `s2`; `None` for a flat region (one thread).
+    pub s2: Option<Color>,
+    /// Weight of the region's loss in the design total (1, or the region's area to favour
+    /// large regions). Must be positive.
+    pub weight: f64,
+}
+
+impl From<&RegionTone> for RegionColors {
+    fn from(t: &RegionTone) -> Self {
+        RegionColors {
+            s1: t.s1,
+            s2: t.s2,
+            weight: 1.0,
+        }
+    }
+}
+
+/// Where threads come from.
+#[derive(Debug, Clone, Copy)]
+pub enum ThreadSource<'a> {
+    /// A thread catalogue (a machine chart or a user palette).
+    Catalogue(&'a Catalogue),
+    /// No catalogue: the extracted colours themselves, for formats that store RGB. The
+    /// budget still applies, merging similar colours when the design has too many.
+    Exact,
+}
+
+/// Parameters of the design-level assignment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BudgetParams {
+    /// The pair loss. Default: [`MatchParams::default`] (w = 10, paper section 4.3).
+    pub matching: MatchParams,
+    /// Most distinct threads in the design. Default: 10 (paper section 3). At least 1, and
+    /// at least 2 when a region has two colours.
+    pub max_threads: usize,
+    /// Pool threads per region colour for the local search. Default: 8.
+    pub candidates: usize,
+    /// Most rounds of swap search. Default: 100.
+    pub max_rounds: usize,
+}
+
+impl Default for BudgetParams {
+    fn default() -> Self {
+        BudgetParams {
+            matching: MatchParams::default(),
+            max_threads: 10,
+            candidates: 8,
+            max_rounds: 100,
+        }
+    }
+}
+
+impl BudgetParams {
+    /// Rejects a zero budget or pool and invalid matching weights.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.matching.validate()?;
+        require_range("max_threads", self.max_threads as f64, 1.0, 65535.0)?;
+        require_range("candidates", self.candidates as f64, 1.0, 65535.0)?;
+        Ok(())
+    }
+}
+
+/// The threads of one region.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RegionThreads {
+    /// Index of the background thread in [`ThreadAssignment::catalogue`].
+    pub background: usize,
+    /// Index of the foreground thread, `None` for a flat region.
+    pub foreground: Option<usize>,
+    /// The region's loss `E` with these threads (unweighted).
+    pub energy: f64,
+    /// The region's loss with its unconstrained optimum (unweighted).
+    pub unconstrained_energy: f64,
+}
+
+/// Threads for a whole design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThreadAssignment {
+    /// The catalogue the indices refer to: the source catalogue, or for
+    /// [`ThreadSource::Exact`] one made of the extracted colours.
+    pub catalogue: Catalogue,
+    /// One entry per input region, in order.
+    pub regions: Vec<RegionThreads>,
+    /// The distinct threads used, in order of first use (region order, background first).
+    pub threads: Vec<usize>,
+    /// Weighted total loss with the budget.
+    pub energy: f64,
+    /// Weighted total loss of every region's own optimum (no budget).
+    pub unconstrained_energy: f64,
+}
+
+impl ThreadAssignment {
+    /// What the budget costs: `energy - unconstrained_energy` (0 when it did not bind).
+    pub fn loss(&self) -> f64 {
+        (self.energy - self.unconstrained_energy).max(0.0)
+    }
+}
+
+/// Chooses threads for all regions jointly within `params.max_threads` distinct threads.
+///
+/// ```
+/// use embroider_color::{BudgetParams, Catalogue, Color, RegionColors, ThreadSource, assign_threads};
+///
+/// let regions: Vec<RegionColors> = (0..8u8)
+///     .map(|k| RegionColors {
+///         s1: Color::from_srgb8([30 * k, 100, 200 - 20 * k]),
+///         s2: Some(Color::from_srgb8([250, 250, 240])),
+///         weight: 1.0,
+///     })
+///     .collect();
+/// let brother = Catalogue::brother_pec();
+/// let params = BudgetParams { max_threads: 4, ..Default::default() };
+/// let a = assign_threads(&regions, ThreadSource::Catalogue(&brother), &params)?;
+/// assert!(a.threads.len() <= 4);
+/// assert!(a.energy >= a.unconstrained_energy);
+/// # Ok::<(), embroider_color::Error>(())
+/// ```
+pub fn assign_threads(
+    regions: &[RegionColors],
+    source: ThreadSource<'_>,
+    params: &BudgetParams,
+) -> Result<ThreadAssignment, Error> {
+    params.validate()?;
+    for (r, reg) in regions.iter().enumerate() {
+        if !reg.s1.is_finite() {
+            return Err(Error::NonFiniteColor {
+                region: r,
+                which: "s1",
+            });
+        }
+        if reg.s2.is_some_and(|c| !c.is_finite()) {
+            return Err(Error::NonFiniteColor {
+                region: r,
+                which: "s2",
+            });
+        }
+        require_positive("weight", reg.weight)?;
+    }
+    if let Some(r) = regions.iter().position(|g| g.s2.is_some())
+        && params.max_threads < 2
+    {
+        return Err(Error::BudgetTooSmall {
+            max_threads: params.max_threads,
+            region: r,
+        });
+    }
+    let catalogue = match source {
+        ThreadSource::Catalogue(c) => c.clone(),
+        ThreadSource::Exact => exact_catalogue(regions),
+    };
+    if regions.is_empty() {
+        return Ok(ThreadAssignment {
+            catalogue,
+            regions: Vec::new(),
+            threads: Vec::new(),
+            energy: 0.0,
+            unconstrained_energy: 0.0,
+        });
+    }
+    let matcher = Matcher::new(&catalogue)?;
+    let w = params.matching.contrast_weight;
+
+    // 1. Unconstrained optimum per region.
+    let mut own: Vec<(usize, Option<usize>, f64)> = Vec::with_capacity(regions.len());
+    for (r, reg) in regions.iter().enumerate() {
+        own.push(match reg.s2 {
+            None => {
+                let m = matcher.best_single(reg.s1);
+                (m.thread, None, m.delta_e)
+            }
+            Some(s2) => {
+                let m = matcher
+                    .best_pair(reg.s1, s2, &params.matching)
+                    .map_err(|e| match e {
+                        Error::NonFiniteColor { which, .. } => {
+                            Error::NonFiniteColor { region: r, which }
+                        }
+                        e => e,
+                    })?;
+                (m.background, Some(m.foreground), m.energy)
+            }
+        });
+    }
+    let unconstrained: f64 = own.iter().zip(regions).map(|(o, g)| g.weight * o.2).sum();
+    let mut used: Vec<usize> = Vec::new();
+    for o in &own {
+        for t in std::iter::once(o.0).chain(o.1) {
+            if !used.contains(&t) {
+                used.push(t);
+            }
+        }
+    }
+    if used.len() <= params.max_threads {
+        return Ok(finish(
+            catalogue,
+            regions,
+            &own,
+            &own,
+            unconstrained,
+            unconstrained,
+        ));
+    }
+
+    // 2. Candidate pool and per-region cost tables over it.
+    let mut pool: Vec<usize> = used.clone();
+    let mut tables: Vec<(Vec<f64>, Option<Vec<f64>>)> = Vec::with_capacity(regions.len());
+    let full: Vec<(Vec<f64>, Option<Vec<f64>>)> = regions
+        .iter()
+        .map(|g| {
+            (
+                matcher.delta_e_to(g.s1),
+                g.s2.map(|c| matcher.delta_e_to(c)),
+            )
+        })
+        .collect();
+    for (a, b) in &full {
+        for d in std::iter::once(a).chain(b.as_ref()) {
+            let mut order: Vec<usize> = (0..d.len()).collect();
+            order.sort_by(|&x, &y| d[x].total_cmp(&d[y]).then(x.cmp(&y)));
+            pool.extend(order.into_iter().take(params.candidates));
+        }
+    }
+    pool.sort_unstable();
+    pool.dedup();
+    for (a, b) in &full {
+        tables.push((
+            pool.iter().map(|&t| a[t]).collect(),
+            b.as_ref().map(|b| pool.iter().map(|&t| b[t]).collect()),
+        ));
+    }
+    let lum: Vec<f64> = pool.iter().map(|&t| matcher.luminance()[t]).collect();
+    let cs: Vec<f64> = regions
+        .iter()
+        .map(|g| {
+            g.s2.map_or(1.0, |s2| {
+                contrast_from_luminance(g.s1.luminance(), s2.luminance())
+            })
+        })
+        .collect();
+    let problem = Problem {
+        tables: &tables,
+        lum: &lum,
+        cs: &cs,
+        weights: regions.iter().map(|g| g.weight).collect(),
+        w,
+    };
+
+    // 3. Greedy drop from U (as pool positions).
+    let mut set: Vec<usize> = used
+        .iter()
+        .map(|t| pool.binary_search(t).unwrap_or(0))
+        .collect();
+    set.sort_unstable();
+    let mut costs: Vec<Choice> = (0..regions.len()).map(|r| problem.best(r, &set)).collect();
+    while set.len() > params.max_threads {
+        let mut best: Option<(f64, usize, Vec<Choice>)> = None;
+        for (k, &drop) in set.iter().enumerate() {
+            let rest: Vec<usize> = set.iter().copied().filter(|&s| s != drop).collect();
+            let mut new = costs.clone();
+            let mut total = 0.0;
+            for (r, c) in new.iter_mut().enumerate() {
+                if c.uses(drop) {
+                    *c = problem.best(r, &rest);
+                }
+                total += problem.weights[r] * c.energy;
+            }
+            if best.as_ref().is_none_or(|b| total < b.0) {
+                best = Some((total, k, new));
+            }
+        }
+        let Some((_, k, new)) = best else { break };
+        set.remove(k);
+        costs = new;
+    }
+
+    // 4. Swap local search.
+    let total = |c: &[Choice]| {
+        c.iter()
+            .enumerate()
+            .map(|(r, c)| problem.weights[r] * c.energy)
+            .sum::<f64>()
+    };
+    let mut current = total(&costs);
+    for _ in 0..params.max_rounds {
+        let mut best: Option<(f64, usize, usize, Vec<Choice>)> = None;
+        for k in 0..set.len() {
+            let out = set[k];
+            let rest: Vec<usize> = set.iter().copied().filter(|&s| s != out).collect();
+            for inn in 0..pool.len() {
+                if set.binary_search(&inn).is_ok() {
+                    continue;
+                }
+                let mut trial = rest.clone();
+                let pos = trial.binary_search(&inn).unwrap_or_else(|p| p);
+                trial.insert(pos, inn);
+                let mut new = costs.clone();
+                for (r, c) in new.iter_mut().enumerate() {
+                    *c = if c.uses(out) {
+                        problem.best(r, &trial)
+                    } else {
+                        problem.improve_with(r, *c, inn, &rest)
+                    };
+                }
+                let t = total(&new);
+                if t < current - 1e-12 * (1.0 + current.abs())
+                    && best.as_ref().is_none_or(|b| t < b.0)
+                {
+                    best = Some((t, k, inn, new));
+                }
+            }
+        }
+        let Some((t, k, inn, new)) = best else { break };
+        set.remove(k);
+        let pos = set.binary_search(&inn).unwrap_or_else(|p| p);
+        set.insert(pos, inn);
+        costs = new;
+        current = t;
+    }
+
+    let chosen: Vec<(usize, Option<usize>, f64)> = costs
+        .iter()
+        .map(|c| (pool[c.bg], c.fg.map(|f| pool[f]), c.energy))
+        .collect();
+    Ok(finish(
+        catalogue,
+        regions,
+        &chosen,
+        &own,
+        current,
+        unconstrained,
+    ))
+}
+
+/// One region's choice within a set, as pool positions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Choice {
+    bg: usize,
+    fg: Option<usize>,
+    energy: f64,
+}
+
+impl Choice {
+    fn uses(&self, t: usize) -> bool {
+        self.bg == t || self.fg == Some(t)
+    }
+}
+
+struct Problem<'a> {
+    tables: &'a [(Vec<f64>, Option<Vec<f64>>)],
+    lum: &'a [f64],
+    cs: &'a [f64],
+    weights: Vec<f64>,
+    w: f64,
+}
+
+impl Problem<'_> {
+    fn pair(&self, r: usize, i: usize, j: usize) -> f64 {
+        let (a, b) = &self.tables[r];
+        let b = b.as_ref().map_or(0.0, |b| b[j]);
+        a[i] + b
+            + self.w * (self.cs[r] - contrast_from_luminance(self.lum[i], self.lum[j])).max(0.0)
+    }
+
+    /// The best choice for region `r` using only the pool positions in `set` (sorted).
+    fn best(&self, r: usize, set: &[usize]) -> Choice {
+        let (a, b) = &self.tables[r];
+        match b {
+            None => {
+                let mut best = Choice {
+                    bg: set[0],
+                    fg: None,
+                    energy: f64::INFINITY,
+                };
+                for &i in set {
+                    if a[i] < best.energy {
+                        best = Choice {
+                            bg: i,
+                            fg: None,
+                            energy: a[i],
+                        };
+                    }
+                }
+                best
+            }
+            Some(b) => {
+                let sa: Vec<f64> = set.iter().map(|&i| a[i]).collect();
+                let sb: Vec<f64> = set.iter().map(|&i| b[i]).collect();
+                let sl: Vec<f64> = set.iter().map(|&i| self.lum[i]).collect();
+                let (i, j, e) = best_pair_in(&sa, &sb, &sl, self.cs[r], self.w);
+                Choice {
+                    bg: set[i],
+                    fg: Some(set[j]),
+                    energy: e,
+                }
+            }
+        }
+    }
+
+    /// Region `r`'s choice after adding `inn` to a set `rest` whose best is `cur`
+    /// (`cur` uses no thread outside `rest`).
+    fn improve_with(&self, r: usize, cur: Choice, inn: usize, rest: &[usize]) -> Choice {
+        let mut best = cur;
+        let mut consider = |c: Choice| {
+            let key = |c: &Choice| (c.bg, c.fg);
+            if c.energy < best.energy || (c.energy == best.energy && key(&c) < key(&best)) {
+                best = c;
+            }
+        };
+        if self.tables[r].1.is_none() {
+            consider(Choice {
+                bg: inn,
+                fg: None,
+                energy: self.tables[r].0[inn],
+            });
+        } else {
+            for &x in rest {
+                consider(Choice {
+                    bg: inn,
+                    fg: Some(x),
+                    energy: self.pair(r, inn, x),
+                });
+                consider(Choice {
+                    bg: x,
+                    fg: Some(inn),
+                    energy: self.pair(r, x, inn),
+                });
+            }
+        }
+        best
+    }
+}
+
+fn finish(
+    catalogue: Catalogue,
+    regions: &[RegionColors],
+    chosen: &[(usize, Option<usize>, f64)],
+    own: &[(usize, Option<usize>, f64)],
+    energy: f64,
+    unconstrained: f64,
+) -> ThreadAssignment {
+    let mut threads = Vec::new();
+    let mut out = Vec::with_capacity(chosen.len());
+    for (c, o) in chosen.iter().zip(own) {
+        for t in std::iter::once(c.0).chain(c.1) {
+            if !threads.contains(&t) {
+                threads.push(t);
+            }
+        }
+        out.push(RegionThreads {
+            background: c.0,
+            foreground: c.1,
+            energy: c.2,
+            unconstrained_energy: o.2,
+        });
+    }
+    debug_assert_eq!(out.len(), regions.len());
+    ThreadAssignment {
+        catalogue,
+        regions: out,
+        threads,
+        energy,
+        unconstrained_energy: unconstrained,
+    }
+}
+
+/// A catalogue of the distinct extracted colours (8-bit sRGB), in region order.
+fn exact_catalogue(regions: &[RegionColors]) -> Catalogue {
+    let mut threads: Vec<Thread> = Vec::new();
+    for g in regions {
+        for c in std::iter::once(g.s1).chain(g.s2) {
+            let rgb = c.srgb8();
+            if threads.iter().all(|t| t.rgb != rgb) {
+                let code = (threads.len() + 1).to_string();
+                threads.push(Thread {
+                    brand: "custom".to_string(),
+                    code,
+                    name: c.hex(),
+                    rgb,
+                });
+            }
+        }
+    }
+    Catalogue::new("exact", threads)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn region(s1: [u8; 3], s2: Option<[u8; 3]>) -> RegionColors {
+        RegionColors {
+            s1: Color::from_srgb8(s1),
+            s2: s2.map(Color::from_srgb8),
+            weight: 1.0,
+        }
+    }
+
+    #[test]
+    fn loose_budget_gives_each_region_its_optimum() {
+        let cat = Catalogue::brother_pec();
+        let regs = vec![
+            region([200, 20, 30], Some([250, 250, 250])),
+            region([0, 0, 0], None),
+        ];
+        let a = assign_threads(
+            &regs,
+            ThreadSource::Catalogue(&cat),
+            &BudgetParams::default(),
+        )
+        .unwrap();
+        assert_eq!(a.loss(), 0.0);
+        assert!(a.regions[1].foreground.is_none());
+        assert_eq!(cat.threads[a.regions[1].background].name, "Black");
+        assert_eq!(a.threads.len(), 3);
+    }
+
+    #[test]
+    fn exact_mode_reuses_the_colours() {
+        let regs = vec![
+            region([200, 20, 30], Some([250, 250, 250])),
+            region([10, 100, 10], Some([250, 250, 250])),
+            region([10, 100, 10], None),
+        ];
+        let a = assign_threads(&regs, ThreadSource::Exact, &BudgetParams::default()).unwrap();
+        assert_eq!(a.catalogue.len(), 3);
+        assert!(a.energy.abs() < 1e-9);
+        assert_eq!(
+            a.catalogue.threads[a.regions[0].background].rgb,
+            [200, 20, 30]
+        );
+        let tight = BudgetParams {
+            max_threads: 2,
+            ..Default::default()
+        };
+        let b = assign_threads(&regs, ThreadSource::Exact, &tight).unwrap();
+        assert!(b.threads.len() <= 2);
+        assert!(b.loss() > 0.0);
+    }
+
+    #[test]
+    fn budget_too_small_for_two_colours() {
+        let regs = vec![
+            region([0, 0, 0], None),
+            region([200, 20, 30], Some([250, 250, 250])),
+        ];
+        let one = BudgetParams {
+            max_threads: 1,
+            ..Default::default()
+        };
+        let e = assign_threads(&regs, ThreadSource::Exact, &one).unwrap_err();
+        assert!(matches!(e, Error::BudgetTooSmall { region: 1, .. }), "{e}");
+        let flat = vec![region([0, 0, 0], None), region([255, 255, 255], None)];
+        let a = assign_threads(&flat, ThreadSource::Exact, &one).unwrap();
+        assert_eq!(a.threads.len(), 1);
+        assert_eq!(a.regions[0].background, a.regions[1].background);
+    }
+}

@@ -1,0 +1,616 @@
+//! Tone extraction (paper section 4.3, "Colors and Density"): the two colours `s1`, `s2`
+//! that best represent a region as convex combinations `(1 - t) s1 + t s2`, and the share
+//! `t` of every pixel.
+//!
+//! Steps, each a documented decision (see `docs/color.md`):
+//! 1. the region's pixels: centres inside the outline ([`PixelMask`]); the colour statistics
+//!    use the mask eroded by [`ToneParams::border_px`], away from the mixed border pixels;
+//! 2. optional bilateral denoising ([`ToneParams::bilateral`]);
+//! 3. PCA in CMY = 1 - RGB over all statistics pixels (no sampling, so deterministic) and
+//!    the first principal axis;
+//! 4. projection of every pixel on the axis; robust end points: the projections between the
+//!    `q` and `1 - q` quantiles form the core, points farther than `m` core widths beyond it
+//!    are outliers, and the extreme inliers are the end points, clipped so that the end
+//!    colours stay inside the RGB cube;
+//! 5. a region whose end points differ by less than [`ToneParams::flat_delta_e`] (CIEDE2000)
+//!    is flat: one colour, the mean, and `t = 0`;
+//! 6. otherwise `s1` is the end colour that dominates the region (mean `t <= 0.5`), sewn as
+//!    the uniform background, and `s2` the foreground sewn on top with `alpha = t / b`.
+
+use crate::bilateral::{self, BilateralParams};
+use crate::color::{Color, delta_e2000, srgb_to_linear_lut};
+use crate::error::Error;
+use crate::mask::PixelMask;
+use embroider_core::{GridSpec, Region, ScalarGrid, pt, require_positive, require_range};
+use image::RgbImage;
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+
+/// The space in which colours are blended and the PCA runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum ToneSpace {
+    /// CMY = 1 - linear-light RGB. Half-toning mixes light linearly, so `t` is then the
+    /// share of cloth covered by `s2`, which is what `alpha = t / b` assumes. Default.
+    #[default]
+    LinearLight,
+    /// CMY = 1 - gamma-encoded sRGB, the raw pixel values (what the authors' prototype
+    /// used).
+    Encoded,
+}
+
+/// Parameters of tone extraction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToneParams {
+    /// Bilateral denoising before the PCA, or `None` to skip it (paper section 4.3 offers it
+    /// as an option). Default: on, [`BilateralParams::default`]: on noisy input it cuts the
+    /// end-colour error by a factor of 3 to 6 and keeps flat regions flat, at no cost on
+    /// clean input (evidence in `docs/color.md`).
+    pub bilateral: Option<BilateralParams>,
+    /// Blend space. Default: [`ToneSpace::LinearLight`].
+    pub space: ToneSpace,
+    /// Pixels eroded off the outline before the colour statistics (the tone is still given
+    /// on every pixel of the region). Default: 1 px. When erosion would keep less than a
+    /// quarter of the region, all its pixels are used.
+    pub border_px: u32,
+    /// The quantile `q` bounding the core of the projections. Default: 0.01.
+    /// Range `[0, 0.25]`.
+    pub outlier_quantile: f64,
+    /// Projections more than `m` core widths beyond the core are outliers. Default: 0.1.
+    /// Range `[0, 10]`.
+    pub outlier_margin: f64,
+    /// Regions whose end colours differ by less than this CIEDE2000 distance are flat: one
+    /// thread, no foreground. Default: 3.0 (about the just-noticeable difference of
+    /// neighbouring patches; evidence in `docs/color.md`).
+    pub flat_delta_e: f64,
+}
+
+impl Default for ToneParams {
+    fn default() -> Self {
+        ToneParams {
+            bilateral: Some(BilateralParams::default()),
+            space: ToneSpace::LinearLight,
+            border_px: 1,
+            outlier_quantile: 0.01,
+            outlier_margin: 0.1,
+            flat_delta_e: 3.0,
+        }
+    }
+}
+
+impl ToneParams {
+    /// Rejects NaN, negative and out-of-range values.
+    pub fn validate(&self) -> Result<(), Error> {
+        if let Some(b) = &self.bilateral {
+            b.validate()?;
+        }
+        require_range("outlier_quantile", self.outlier_quantile, 0.0, 0.25)?;
+        require_range("outlier_margin", self.outlier_margin, 0.0, 10.0)?;
+        require_positive("flat_delta_e", self.flat_delta_e)?;
+        Ok(())
+    }
+}
+
+/// Statistics of one region's tone extraction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToneStats {
+    /// Pixels of the region (centres inside the outline).
+    pub pixels: usize,
+    /// Pixels the PCA and the end points were computed on (after erosion).
+    pub sample_pixels: usize,
+    /// Statistics pixels rejected as outliers by the quantile rule.
+    pub outliers: usize,
+    /// Share of the total CMY variance along the first principal axis, in `[0, 1]` (1 for
+    /// an exact two-colour blend; 0 when there is no variance at all).
+    pub explained_variance: f64,
+    /// The first principal axis (unit vector in CMY of the blend space).
+    pub axis: [f64; 3],
+    /// The mean colour of the statistics pixels.
+    pub mean: Color,
+    /// CIEDE2000 distance between the two end points (compared with
+    /// [`ToneParams::flat_delta_e`]).
+    pub end_delta_e: f64,
+    /// Mean `t` over the region: the share of foreground (0 for a flat region).
+    pub foreground_share: f64,
+}
+
+/// The tone of one region: background and foreground colours and the share `t` of the
+/// foreground at every pixel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RegionTone {
+    /// The background colour `s1`, sewn uniformly over the region; the colour that
+    /// dominates (for a flat region, its mean colour).
+    pub s1: Color,
+    /// The foreground colour `s2`, sewn on top at density `alpha = t / b`; `None` for a
+    /// flat region.
+    pub s2: Option<Color>,
+    /// `t` in `[0, 1]` in pixel units: node `(i, j)` is the centre of image pixel
+    /// `(x0 + i, y0 + j)`, so `spec.origin = (x0 + 0.5, y0 + 0.5)` and `spec.spacing = 1`.
+    /// The grid spans the region's pixels plus 2 pixels on every side. Nodes of the region
+    /// hold `t` (0 everywhere for a flat region); the ring of nodes just outside the region
+    /// holds the mean of their neighbours inside, so bilinear lookups work up to the
+    /// outline; every other node is NaN. To use millimetres, scale `origin` and `spacing`.
+    pub tone: ScalarGrid,
+    /// Statistics.
+    pub stats: ToneStats,
+}
+
+impl RegionTone {
+    /// Whether the region is flat (one colour, no foreground layer).
+    pub fn is_flat(&self) -> bool {
+        self.s2.is_none()
+    }
+}
+
+/// Extracts the tone of the region `outline` (pixel coordinates, Labelme convention) from
+/// `image`.
+///
+/// ```
+/// use embroider_color::{ToneParams, extract_tone};
+/// use embroider_core::{Region, pt};
+/// use image::{Rgb, RgbImage};
+///
+/// // A left-to-right blend from red to white over a 40 x 10 image.
+/// let img = RgbImage::from_fn(40, 10, |x, _| {
+///     let v = (x * 255 / 39) as u8;
+///     Rgb([255, v, v])
+/// });
+/// let outline = Region::new(vec![pt(0.0, 0.0), pt(40.0, 0.0), pt(40.0, 10.0), pt(0.0, 10.0)])?;
+/// let tone = extract_tone(&img, &outline, &ToneParams::default())?;
+/// assert!(!tone.is_flat());
+/// assert!(tone.stats.foreground_share <= 0.5);
+/// assert!(tone.tone.sample(pt(20.5, 5.5)).is_some());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn extract_tone(
+    image: &RgbImage,
+    outline: &Region,
+    params: &ToneParams,
+) -> Result<RegionTone, Error> {
+    params.validate()?;
+    let mask = PixelMask::rasterize(outline, image.width(), image.height())?;
+    extract_tone_masked(image, &mask, params)
+}
+
+/// [`extract_tone`] on a mask already built (for callers that reuse it).
+pub fn extract_tone_masked(
+    image: &RgbImage,
+    mask: &PixelMask,
+    params: &ToneParams,
+) -> Result<RegionTone, Error> {
+    params.validate()?;
+    if mask.image_size() != (image.width(), image.height()) {
+        return Err(Error::MaskMismatch {
+            mask: mask.image_size(),
+            image: (image.width(), image.height()),
+        });
+    }
+    let (w, h) = (mask.width() as usize, mask.height() as usize);
+    let pixels = mask.count();
+
+    // The region's box, denoised or not.
+    let rgb: Vec<[u8; 3]> = match &params.bilateral {
+        Some(b) => bilateral::filter(image, mask, b),
+        None => {
+            let raw = image.as_raw();
+            let iw = image.width() as usize;
+            let mut v = Vec::with_capacity(w * h);
+            for y in 0..h {
+                let o = 3 * ((y + mask.y0() as usize) * iw + mask.x0() as usize);
+                v.extend(
+                    raw[o..o + 3 * w]
+                        .chunks_exact(3)
+                        .map(|c| [c[0], c[1], c[2]]),
+                );
+            }
+            v
+        }
+    };
+
+    // Statistics pixels: eroded away from the outline unless that leaves too few. The mask
+    // holds at least one pixel (`PixelMask::rasterize` guarantees it), so neither is empty.
+    let eroded = mask.eroded(params.border_px);
+    let eroded_count = eroded.count();
+    let (sample, sample_pixels) = if params.border_px > 0 && 4 * eroded_count >= pixels {
+        (eroded.inside(), eroded_count)
+    } else {
+        (mask.inside(), pixels)
+    };
+
+    // CMY of each 8-bit code in the blend space.
+    let lin = srgb_to_linear_lut();
+    let mut cmy = [0.0f64; 256];
+    for (v, c) in cmy.iter_mut().enumerate() {
+        *c = match params.space {
+            ToneSpace::LinearLight => 1.0 - lin[v],
+            ToneSpace::Encoded => 1.0 - v as f64 / 255.0,
+        };
+    }
+    let to_color = |c: Vector3<f64>| -> Color {
+        let rgb = [1.0 - c[0], 1.0 - c[1], 1.0 - c[2]].map(|v| v.clamp(0.0, 1.0));
+        match params.space {
+            ToneSpace::LinearLight => Color::from_linear(rgb),
+            ToneSpace::Encoded => Color::from_srgb(rgb),
+        }
+    };
+
+    // Mean and covariance, accumulated around a shift (the first sample pixel) so that
+    // nearly flat regions do not lose their variance to cancellation.
+    let first = (0..w * h).find(|&k| sample[k]).unwrap_or(0);
+    let shift = rgb[first].map(|v| cmy[usize::from(v)]);
+    let mut shifted = [[0.0f64; 256]; 3];
+    for k in 0..3 {
+        for v in 0..256 {
+            shifted[k][v] = cmy[v] - shift[k];
+        }
+    }
+    let mut m = [0.0f64; 9];
+    for (c, _) in rgb.iter().zip(sample).filter(|(_, s)| **s) {
+        let (x, y, z) = (
+            shifted[0][usize::from(c[0])],
+            shifted[1][usize::from(c[1])],
+            shifted[2][usize::from(c[2])],
+        );
+        m[0] += x;
+        m[1] += y;
+        m[2] += z;
+        m[3] += x * x;
+        m[4] += x * y;
+        m[5] += x * z;
+        m[6] += y * y;
+        m[7] += y * z;
+        m[8] += z * z;
+    }
+    let n = sample_pixels as f64;
+    let mean_d = Vector3::new(m[0], m[1], m[2]) / n;
+    let second = Matrix3::new(m[3], m[4], m[5], m[4], m[6], m[7], m[5], m[7], m[8]) / n;
+    let cov = second - mean_d * mean_d.transpose();
+    let mean = Vector3::from(shift) + mean_d;
+    let eig = SymmetricEigen::new(cov);
+    let (imax, &lmax) = eig
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1).then(b.0.cmp(&a.0)))
+        .unwrap_or((0, &0.0));
+    let trace: f64 = eig.eigenvalues.iter().map(|l| l.max(0.0)).sum();
+    let explained_variance = if trace > 0.0 {
+        (lmax.max(0.0) / trace).min(1.0)
+    } else {
+        0.0
+    };
+    let mut axis: Vector3<f64> = eig.eigenvectors.column(imax).into_owned();
+    if !(axis.norm() > 0.5) {
+        axis = Vector3::new(1.0, 1.0, 1.0);
+    }
+    axis = axis.normalize();
+    // Deterministic sign: the largest component positive.
+    let big = (0..3).max_by(|&a, &b| axis[a].abs().total_cmp(&axis[b].abs()).then(b.cmp(&a)));
+    if axis[big.unwrap_or(0)] < 0.0 {
+        axis = -axis;
+    }
+
+    // Projections p = (c - mean) . axis, by per-channel tables.
+    let mut lut = [[0.0f64; 256]; 3];
+    for k in 0..3 {
+        for v in 0..256 {
+            lut[k][v] = axis[k] * (cmy[v] - mean[k]);
+        }
+    }
+    let project = |c: &[u8; 3]| {
+        lut[0][usize::from(c[0])] + lut[1][usize::from(c[1])] + lut[2][usize::from(c[2])]
+    };
+
+    // Robust end points: core between the q and 1 - q quantiles, fence m core widths out.
+    // The quantiles come from a fine histogram of the projections (65,536 bins over their
+    // a-priori range, about 3e-5 wide in CMY units); the end points themselves are exact
+    // projections of pixels.
+    let (lo_b, hi_b) = (0..3).fold((0.0, 0.0), |(lo, hi), k| {
+        let (mn, mx) = lut[k]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        (lo + mn, hi + mx)
+    });
+    const BINS: usize = 1 << 16;
+    let scale = if hi_b > lo_b {
+        (BINS - 1) as f64 / (hi_b - lo_b)
+    } else {
+        0.0
+    };
+    let bin_of = |p: f64| (((p - lo_b) * scale) as usize).min(BINS - 1);
+    let mut hist = vec![0u32; BINS];
+    for (c, _) in rgb.iter().zip(sample).filter(|(_, s)| **s) {
+        hist[bin_of(project(c))] += 1;
+    }
+    let quantile_bin = |rank: usize| {
+        let mut acc = 0usize;
+        for (b, &c) in hist.iter().enumerate() {
+            acc += c as usize;
+            if acc > rank {
+                return b;
+            }
+        }
+        BINS - 1
+    };
+    let last = sample_pixels - 1;
+    let lo_rank = ((params.outlier_quantile * last as f64).floor() as usize).min(last);
+    let hi_rank =
+        (((1.0 - params.outlier_quantile) * last as f64).ceil() as usize).clamp(lo_rank, last);
+    let edge = |b: usize| lo_b + b as f64 / scale.max(f64::MIN_POSITIVE);
+    let (q_lo, q_hi) = if scale > 0.0 {
+        (edge(quantile_bin(lo_rank)), edge(quantile_bin(hi_rank) + 1))
+    } else {
+        (0.0, 0.0)
+    };
+    let width = q_hi - q_lo;
+    let (f_lo, f_hi) = (
+        q_lo - params.outlier_margin * width,
+        q_hi + params.outlier_margin * width,
+    );
+    let (mut p_lo, mut p_hi, mut outliers) = (f64::INFINITY, f64::NEG_INFINITY, 0usize);
+    for (c, _) in rgb.iter().zip(sample).filter(|(_, s)| **s) {
+        let p = project(c);
+        if p < f_lo || p > f_hi {
+            outliers += 1;
+        } else {
+            p_lo = p_lo.min(p);
+            p_hi = p_hi.max(p);
+        }
+    }
+    if p_lo > p_hi {
+        (p_lo, p_hi) = (0.0, 0.0);
+    }
+    // Keep the end colours inside the RGB cube: clip the parameter range to where the
+    // line mean + p axis stays in [0, 1]^3 (the mean is inside, so the range holds 0).
+    for k in 0..3 {
+        if axis[k].abs() > 1e-12 {
+            let (a, b) = ((0.0 - mean[k]) / axis[k], (1.0 - mean[k]) / axis[k]);
+            p_lo = p_lo.max(a.min(b));
+            p_hi = p_hi.min(a.max(b));
+        }
+    }
+    if p_hi < p_lo {
+        p_lo = 0.0;
+        p_hi = 0.0;
+    }
+    let e_lo = to_color(mean + axis * p_lo);
+    let e_hi = to_color(mean + axis * p_hi);
+    let end_delta_e = delta_e2000(e_lo, e_hi);
+    let mean_color = to_color(mean);
+
+    // The tone grid: the box plus 2 nodes on every side.
+    let gw = w + 4;
+    let gh = h + 4;
+    let mut values = vec![f64::NAN; gw * gh];
+    let flat = end_delta_e < params.flat_delta_e || p_hi <= p_lo;
+    let (c1, c2, foreground_share) = if flat {
+        for y in 0..h {
+            let row = &mask.inside()[y * w..(y + 1) * w];
+            let out = &mut values[(y + 2) * gw + 2..(y + 2) * gw + 2 + w];
+            for (o, &inside) in out.iter_mut().zip(row) {
+                if inside {
+                    *o = 0.0;
+                }
+            }
+        }
+        (mean_color, None, 0.0)
+    } else {
+        // t = (p - p_lo) / (p_hi - p_lo): exactly 0 at the pixels that define p_lo.
+        let inv = 1.0 / (p_hi - p_lo);
+        let mut sum_t = 0.0;
+        for y in 0..h {
+            let row = &mask.inside()[y * w..(y + 1) * w];
+            let cols = &rgb[y * w..(y + 1) * w];
+            let out = &mut values[(y + 2) * gw + 2..(y + 2) * gw + 2 + w];
+            for ((o, &inside), c) in out.iter_mut().zip(row).zip(cols) {
+                if inside {
+                    let t = ((project(c) - p_lo) * inv).clamp(0.0, 1.0);
+                    sum_t += t;
+                    *o = t;
+                }
+            }
+        }
+        let share = sum_t / pixels as f64;
+        if share > 0.5 {
+            // The far end dominates: it becomes the background s1 and t flips, computed
+            // from that end so that its pixels get exactly 0.
+            for y in 0..h {
+                let row = &mask.inside()[y * w..(y + 1) * w];
+                let cols = &rgb[y * w..(y + 1) * w];
+                let out = &mut values[(y + 2) * gw + 2..(y + 2) * gw + 2 + w];
+                for ((o, &inside), c) in out.iter_mut().zip(row).zip(cols) {
+                    if inside {
+                        *o = ((p_hi - project(c)) * inv).clamp(0.0, 1.0);
+                    }
+                }
+            }
+            (e_hi, Some(e_lo), 1.0 - share)
+        } else {
+            (e_lo, Some(e_hi), share)
+        }
+    };
+    fill_ring(&mut values, mask.inside(), w, h);
+    let spec = GridSpec {
+        origin: pt(f64::from(mask.x0()) - 1.5, f64::from(mask.y0()) - 1.5),
+        spacing: 1.0,
+        nx: gw,
+        ny: gh,
+    };
+    Ok(RegionTone {
+        s1: c1,
+        s2: c2,
+        tone: ScalarGrid { spec, values },
+        stats: ToneStats {
+            pixels,
+            sample_pixels,
+            outliers,
+            explained_variance,
+            axis: [axis[0], axis[1], axis[2]],
+            mean: mean_color,
+            end_delta_e,
+            foreground_share,
+        },
+    })
+}
+
+/// Gives every grid node outside the mask that has an 8-neighbour in the mask the mean of
+/// those neighbours (one ring; the grid's 2-node margin keeps the ring inside the grid).
+/// Only mask nodes are read, so no copy of the grid is needed.
+fn fill_ring(values: &mut [f64], inside: &[bool], w: usize, h: usize) {
+    let gw = w + 4;
+    // The mask padded by 2 on every side, in grid layout.
+    let mut pad = vec![false; gw * (h + 4)];
+    for y in 0..h {
+        pad[(y + 2) * gw + 2..(y + 2) * gw + 2 + w].copy_from_slice(&inside[y * w..(y + 1) * w]);
+    }
+    for gy in 1..h + 3 {
+        for gx in 1..w + 3 {
+            let k = gy * gw + gx;
+            if pad[k] {
+                continue;
+            }
+            let (mut s, mut c) = (0.0, 0u32);
+            for nk in [
+                k - gw - 1,
+                k - gw,
+                k - gw + 1,
+                k - 1,
+                k + 1,
+                k + gw - 1,
+                k + gw,
+                k + gw + 1,
+            ] {
+                if pad[nk] {
+                    s += values[nk];
+                    c += 1;
+                }
+            }
+            if c > 0 {
+                values[k] = s / f64::from(c);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use image::Rgb;
+
+    fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Region {
+        Region::new(vec![pt(x0, y0), pt(x1, y0), pt(x1, y1), pt(x0, y1)]).unwrap()
+    }
+
+    #[test]
+    fn grid_nodes_are_pixel_centres() {
+        let img = RgbImage::from_fn(30, 20, |x, _| {
+            if x < 15 {
+                Rgb([200, 30, 30])
+            } else {
+                Rgb([250, 250, 250])
+            }
+        });
+        let t = extract_tone(&img, &square(5.0, 4.0, 25.0, 16.0), &ToneParams::default()).unwrap();
+        let spec = t.tone.spec;
+        assert_eq!(spec.origin, pt(3.5, 2.5));
+        assert_eq!((spec.nx, spec.ny), (24, 16));
+        // Red dominates 10 of 20 columns each: tie goes to the first end; check values.
+        let red_side = t.tone.sample(pt(8.5, 10.5)).unwrap();
+        let white_side = t.tone.sample(pt(22.5, 10.5)).unwrap();
+        assert!((red_side - white_side).abs() > 0.99);
+        // Lookups reach the outline through the filled ring, and NaN lies beyond it.
+        assert!(t.tone.sample(pt(5.0, 4.0)).is_some());
+        assert!(t.tone.sample(pt(25.0, 16.0)).is_some());
+        assert!(t.tone.sample(pt(3.6, 2.6)).is_none());
+        assert_eq!(t.stats.pixels, 240);
+    }
+
+    #[test]
+    fn background_is_the_dominant_colour() {
+        // 3/4 blue, 1/4 yellow.
+        let img = RgbImage::from_fn(40, 10, |x, _| {
+            if x < 30 {
+                Rgb([20, 40, 200])
+            } else {
+                Rgb([250, 230, 20])
+            }
+        });
+        let t = extract_tone(&img, &square(0.0, 0.0, 40.0, 10.0), &ToneParams::default()).unwrap();
+        assert_eq!(t.s1.srgb8(), [20, 40, 200]);
+        assert_eq!(t.s2.unwrap().srgb8(), [250, 230, 20]);
+        assert!((t.stats.foreground_share - 0.25).abs() < 1e-9);
+        assert_eq!(t.tone.sample(pt(10.5, 5.5)), Some(0.0));
+        assert!((t.tone.sample(pt(35.5, 5.5)).unwrap() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn flat_region_has_no_foreground() {
+        let img = RgbImage::from_fn(20, 20, |x, y| Rgb([120 + ((x + y) % 2) as u8, 80, 60]));
+        let t = extract_tone(&img, &square(0.0, 0.0, 20.0, 20.0), &ToneParams::default()).unwrap();
+        assert!(t.is_flat());
+        assert_eq!(t.stats.foreground_share, 0.0);
+        assert!(t.tone.values.iter().all(|v| v.is_nan() || *v == 0.0));
+        let [r, g, b] = t.s1.srgb8();
+        assert!((120..=121).contains(&r) && g == 80 && b == 60);
+    }
+
+    #[test]
+    fn outliers_are_rejected_and_ends_stay_in_the_cube() {
+        // A grey ramp from 80 to 179 with 0.5 % black and white specks beyond its ends.
+        let img = RgbImage::from_fn(100, 50, |x, y| {
+            let k = x * 7 + y * 13;
+            if k % 199 == 0 {
+                if k % 2 == 0 {
+                    Rgb([0, 0, 0])
+                } else {
+                    Rgb([255, 255, 255])
+                }
+            } else {
+                let v = (80 + x) as u8;
+                Rgb([v, v, v])
+            }
+        });
+        let t = extract_tone(&img, &square(0.0, 0.0, 100.0, 50.0), &ToneParams::default()).unwrap();
+        assert!(t.stats.outliers > 0);
+        let (a, b) = (t.s1.srgb8(), t.s2.unwrap().srgb8());
+        let (lo, hi) = if a[0] < b[0] { (a, b) } else { (b, a) };
+        // The ramp's ends (the border columns are not sampled), not black and white.
+        assert!(
+            (79..=84).contains(&lo[0]) && (175..=180).contains(&hi[0]),
+            "{lo:?} {hi:?}"
+        );
+        for c in [t.s1, t.s2.unwrap()] {
+            assert!(c.linear.iter().all(|v| (0.0..=1.0).contains(v)));
+        }
+    }
+
+    #[test]
+    fn invalid_parameters_are_rejected() {
+        let img = RgbImage::new(4, 4);
+        let r = square(0.0, 0.0, 4.0, 4.0);
+        for p in [
+            ToneParams {
+                outlier_quantile: f64::NAN,
+                ..Default::default()
+            },
+            ToneParams {
+                outlier_quantile: 0.5,
+                ..Default::default()
+            },
+            ToneParams {
+                flat_delta_e: 0.0,
+                ..Default::default()
+            },
+            ToneParams {
+                outlier_margin: -1.0,
+                ..Default::default()
+            },
+        ] {
+            assert!(matches!(
+                extract_tone(&img, &r, &p),
+                Err(Error::Parameter(_))
+            ));
+        }
+    }
+}

@@ -234,6 +234,8 @@ pub struct Regularizer {
     solver: SpdSolver,
     weights: Weights,
     region: Region,
+    /// The energy terms of the unmoved lines.
+    rest_terms: Energy,
 }
 
 impl Regularizer {
@@ -349,6 +351,7 @@ impl Regularizer {
             })?,
             weights: params.weights,
             region: region.clone(),
+            rest_terms: Energy::default(),
         };
         me.build_rows(b, l);
         let (raw, term_of_entry) = me.assemble();
@@ -370,6 +373,7 @@ impl Regularizer {
             v
         });
         me.term_values = term_values;
+        me.rest_terms = me.energy(&me.flat);
         Ok(me)
     }
 
@@ -518,7 +522,8 @@ impl Regularizer {
                 }
             }
         }
-        let before = self.energy(&self.flat);
+        // The unmoved lines' terms were computed once; only the weighting changes.
+        let before = self.weigh(self.rest_terms);
         let after = self.energy(&pos);
         let kept_input = after.total > before.total;
         let final_pos = if kept_input { &self.flat } else { &pos };
@@ -581,6 +586,11 @@ impl Regularizer {
         for v in 0..pos.len() {
             e.reg += d(v).norm_squared() / (b * b);
         }
+        self.weigh(e)
+    }
+
+    /// `e` with its total recomputed for the current weights.
+    fn weigh(&self, mut e: Energy) -> Energy {
         let w = &self.weights;
         e.total = w.den * e.den + w.dir * e.dir + w.stretch * e.stretch + w.reg * e.reg;
         e

@@ -100,4 +100,37 @@ pub enum Error {
         /// The record's bytes.
         bytes: Vec<u8>,
     },
+    /// A triangulation handed to the joiner was computed on other lines.
+    #[error("triangulation does not match the lines: {reason}")]
+    TriangulationMismatch {
+        /// What differs, with the counts.
+        reason: String,
+    },
+    /// A preview image would be too large to allocate.
+    #[error(
+        "preview of {width} x {height} pixels is above the limit of {limit} pixels; lower px_per_mm"
+    )]
+    PreviewTooLarge {
+        /// Width in pixels.
+        width: u64,
+        /// Height in pixels.
+        height: u64,
+        /// Largest pixel count allowed.
+        limit: u64,
+    },
+    /// Encoding the preview image failed.
+    #[error("png encoding failed: {0}")]
+    Image(String),
+    /// A line vertex handed to the joiner or the planner is NaN or infinite.
+    #[error("line {line} vertex {index} is not a finite point ({x}, {y})")]
+    NonFiniteVertex {
+        /// Index of the line (0 for a single path).
+        line: usize,
+        /// Index of the vertex in the line.
+        index: usize,
+        /// Its x coordinate in mm.
+        x: f64,
+        /// Its y coordinate in mm.
+        y: f64,
+    },
 }

@@ -1,9 +1,12 @@
 //! From streamlines to machine files (paper section 3.5 and after).
 //!
-//! So far: the [`Design`] model (threads, colour blocks and stitch records in design
-//! millimetres, y down) and the machine formats that read and write it: Tajima DST, Melco
-//! EXP, Brother PES (version 1 with its PEC block) and Janome JEF. Joining, stitch planning,
-//! previews, quality metrics and the whole-design pipeline come later.
+//! So far: joining a layer's streamlines into one continuous path ([`join_lines`], paper
+//! section 3.5), planning needle points along it ([`plan_stitches`], with lock stitches) and
+//! appending layers to a design ([`add_layer`]); the [`Design`] model (threads, colour
+//! blocks and stitch records in design millimetres, y down) and the machine formats that
+//! read and write it: Tajima DST, Melco EXP, Brother PES (version 1 with its PEC block) and
+//! Janome JEF; SVG and PNG previews ([`render_svg`], [`render_png`]). Quality metrics and
+//! the whole-design pipeline come later.
 //!
 //! ```
 //! use embroider_stitch::{Design, Format};
@@ -27,6 +30,9 @@
 mod design;
 mod error;
 mod formats;
+mod join;
+mod plan;
+mod preview;
 
 pub use design::{
     ColorBlock, Command, CommandCounts, Design, MAX_COORDINATE_MM, Stitch, StitchLengths,
@@ -36,3 +42,8 @@ pub use error::Error;
 pub use formats::{
     Format, read_dst, read_exp, read_jef, read_pes, write_dst, write_exp, write_jef, write_pes,
 };
+pub use join::{
+    JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, admissible, join_lines, join_lines_with,
+};
+pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
+pub use preview::{MAX_PREVIEW_PIXELS, PreviewParams, render_png, render_svg, write_png};

@@ -1,0 +1,742 @@
+//! Joining the streamlines of a layer into one continuous path (paper section 3.5).
+//!
+//! The nodes of the graph are the line vertices; its edges are every streamline segment,
+//! forced into the tree, and the cross edges of the constrained Delaunay triangulation
+//! (paper Figure 8) with the cost `w = |p_j^l - p_i^k| / alpha(m)` of paper section 3.5,
+//! `m` the connector's midpoint. Connectors that would leave the region are not candidates.
+//! A minimum spanning tree (Kruskal, deterministic tie-breaking) is walked depth first, so
+//! every tree edge is sewn twice, out and back, as the paper says.
+
+use embroider_core::{
+    DensityField, LineTriangulation, Point, Region, require_positive, triangulate_lines,
+};
+
+use crate::Error;
+
+/// Parameters of [`join_lines`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct JoinParams {
+    /// Where the layer should start: the path starts at the line vertex nearest to this point
+    /// (the end of the previous layer, say). `None` starts at the first vertex of the first
+    /// non-empty line. Default: `None`.
+    pub entry: Option<Point>,
+    /// Smallest density, in lines per mm, used in the connector cost `w = length / alpha`;
+    /// where `alpha` is undefined, zero or lower, this value is used, so every cost stays
+    /// finite and such connectors are taken last. Default: 0.05 lines/mm (our choice; the
+    /// paper's `alpha` is positive by definition).
+    pub min_density: f64,
+    /// Vertices closer than this are merged by the triangulation
+    /// ([`embroider_core::triangulate_lines`]). Default: 1e-6 mm.
+    pub merge_tolerance_mm: f64,
+    /// Largest number of vertex pairs examined when two components of the graph must be
+    /// bridged by the shortest admissible connector (a fallback the paper does not need:
+    /// its triangulation always connects). Larger components are subsampled evenly.
+    /// Default: 1,000,000.
+    pub max_bridge_candidates: usize,
+}
+
+impl Default for JoinParams {
+    fn default() -> JoinParams {
+        JoinParams {
+            entry: None,
+            min_density: 0.05,
+            merge_tolerance_mm: 1e-6,
+            max_bridge_candidates: 1_000_000,
+        }
+    }
+}
+
+impl JoinParams {
+    /// Rejects NaN, zero and negative values.
+    pub fn validate(&self) -> Result<(), Error> {
+        require_positive("min_density", self.min_density)?;
+        require_positive("merge_tolerance_mm", self.merge_tolerance_mm)?;
+        require_positive("max_bridge_candidates", self.max_bridge_candidates as f64)?;
+        if let Some(e) = self.entry
+            && !(e.x.is_finite() && e.y.is_finite())
+        {
+            return Err(embroider_core::Error::InvalidParameter {
+                name: "entry",
+                value: if e.x.is_finite() { e.y } else { e.x },
+                reason: "must be a finite point",
+            }
+            .into());
+        }
+        Ok(())
+    }
+}
+
+/// What an edge of the spanning tree is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum JoinEdgeKind {
+    /// A streamline segment (forced into the tree).
+    Line,
+    /// A cross edge of the triangulation chosen by the minimum spanning tree.
+    Connector,
+    /// The shortest admissible connector between two components that the triangulation's
+    /// admissible edges left apart (fallback).
+    Bridge,
+}
+
+/// An edge of the spanning tree, between two flat vertex indices (line by line, as in
+/// [`LineTriangulation::vertices`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct JoinEdge {
+    /// One end (the smaller index).
+    pub a: u32,
+    /// The other end.
+    pub b: u32,
+    /// What the edge is.
+    pub kind: JoinEdgeKind,
+}
+
+/// The continuous path of one layer.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct JoinedPath {
+    /// The path, in sewing order. Every point is a line vertex.
+    pub points: Vec<Point>,
+    /// For each point, the flat index (line by line) of the line vertex it is.
+    pub vertices: Vec<u32>,
+    /// Indices `i` into `points` where `points[i - 1] -> points[i]` is a jump rather than a
+    /// move along the path: only where a component could not be reached by any connector
+    /// inside the region. Empty for a connected layer.
+    pub jumps_before: Vec<usize>,
+    /// The spanning forest: every streamline segment, then the chosen connectors and bridges.
+    pub tree: Vec<JoinEdge>,
+    /// Thread laid along connectors and bridges, in mm: each is walked twice, so this is
+    /// twice their total length. This is the stitching that runs against the direction field.
+    pub connector_length_mm: f64,
+    /// Thread laid along streamline segments, in mm (twice the lines' total length).
+    pub line_length_mm: f64,
+    /// Connected components of the graph of streamline segments and admissible cross edges
+    /// (1 for a well-formed layer).
+    pub components: usize,
+    /// Bridges added to connect components (see [`JoinEdgeKind::Bridge`]).
+    pub bridges: usize,
+    /// Jumps in the path (`jumps_before.len()`).
+    pub jumps: usize,
+    /// Cross edges of the triangulation left out because they would leave the region.
+    pub rejected_connectors: usize,
+}
+
+impl JoinedPath {
+    /// The runs of the path between jumps, each one continuous polyline.
+    pub fn runs(&self) -> impl Iterator<Item = &[Point]> + '_ {
+        let mut cuts = Vec::with_capacity(self.jumps_before.len() + 2);
+        cuts.push(0);
+        cuts.extend_from_slice(&self.jumps_before);
+        cuts.push(self.points.len());
+        (0..cuts.len() - 1)
+            .map(move |k| &self.points[cuts[k]..cuts[k + 1]])
+            .filter(|r| !r.is_empty())
+    }
+}
+
+/// Joins `lines` into one continuous path through every vertex (paper section 3.5),
+/// triangulating them first with [`embroider_core::triangulate_lines`].
+///
+/// `density` is the layer's `alpha` in lines per mm, read at connector midpoints.
+pub fn join_lines<A>(
+    region: &Region,
+    lines: &[Vec<Point>],
+    density: &A,
+    params: &JoinParams,
+) -> Result<JoinedPath, Error>
+where
+    A: DensityField + ?Sized,
+{
+    params.validate()?;
+    check_finite(lines)?;
+    let tri = triangulate(lines, params.merge_tolerance_mm)?;
+    join_lines_with(region, lines, &tri, density, params)
+}
+
+/// The constrained Delaunay triangulation of [`embroider_core::triangulate_lines`], taking a
+/// shortcut when it can: when the plain Delaunay triangulation of the vertices already holds
+/// every streamline segment (the usual case: vertices along a line are closer than the lines
+/// are apart) and merges no vertex, it is the constrained one, and it is much cheaper to
+/// build. Otherwise the constrained triangulation is built.
+fn triangulate(lines: &[Vec<Point>], merge_tolerance: f64) -> Result<LineTriangulation, Error> {
+    use spade::{DelaunayTriangulation, HasPosition, Triangulation as _};
+
+    #[derive(Debug, Clone, Copy)]
+    struct Vtx {
+        p: spade::Point2<f64>,
+        id: u32,
+    }
+    impl HasPosition for Vtx {
+        type Scalar = f64;
+        fn position(&self) -> spade::Point2<f64> {
+            self.p
+        }
+    }
+
+    let mut vertices = Vec::new();
+    let mut offsets = Vec::with_capacity(lines.len() + 1);
+    let mut input = Vec::new();
+    let mut line_of = Vec::new();
+    for (l, line) in lines.iter().enumerate() {
+        offsets.push(vertices.len());
+        for (k, p) in line.iter().enumerate() {
+            input.push(Vtx {
+                p: spade::Point2::new(p.x, p.y),
+                id: vertices.len() as u32,
+            });
+            vertices.push(embroider_core::VertexRef {
+                line: l as u32,
+                index: k as u32,
+            });
+            line_of.push(l as u32);
+        }
+    }
+    offsets.push(vertices.len());
+    let n = vertices.len();
+    let Ok(dt) = DelaunayTriangulation::<Vtx>::bulk_load(input) else {
+        return Ok(triangulate_lines(lines, merge_tolerance)?);
+    };
+    if dt.num_vertices() != n {
+        return Ok(triangulate_lines(lines, merge_tolerance)?);
+    }
+    // present[k]: the segment from flat vertex k to k + 1 (same line) is a Delaunay edge.
+    let mut present = vec![false; n];
+    let mut cross_edges = Vec::with_capacity(2 * n);
+    for e in dt.undirected_edges() {
+        let [a, b] = e.vertices();
+        let (a, b) = (a.data().id, b.data().id);
+        let (a, b) = (a.min(b), a.max(b));
+        if line_of[a as usize] != line_of[b as usize] {
+            cross_edges.push((a, b));
+        } else if b == a + 1 {
+            present[a as usize] = true;
+        }
+    }
+    for (l, line) in lines.iter().enumerate() {
+        for k in 1..line.len() {
+            if !present[offsets[l] + k - 1] && (line[k] - line[k - 1]).norm() > merge_tolerance {
+                return Ok(triangulate_lines(lines, merge_tolerance)?);
+            }
+        }
+    }
+    cross_edges.sort_unstable();
+    Ok(LineTriangulation {
+        vertices,
+        offsets,
+        cross_edges,
+        merged: 0,
+        skipped_constraints: 0,
+    })
+}
+
+/// Like [`join_lines`], with a triangulation already computed on the same `lines` (for
+/// example [`embroider_core::Regularizer::triangulation`] when the lines did not move, or a
+/// fresh [`embroider_core::triangulate_lines`] of the regularised lines).
+pub fn join_lines_with<A>(
+    region: &Region,
+    lines: &[Vec<Point>],
+    tri: &LineTriangulation,
+    density: &A,
+    params: &JoinParams,
+) -> Result<JoinedPath, Error>
+where
+    A: DensityField + ?Sized,
+{
+    params.validate()?;
+    check_finite(lines)?;
+    check_triangulation(lines, tri)?;
+    let pos: Vec<Point> = lines.iter().flatten().copied().collect();
+    let n = pos.len();
+    if n == 0 {
+        return Ok(JoinedPath {
+            components: 0,
+            ..JoinedPath::default()
+        });
+    }
+    let line_of: Vec<u32> = lines
+        .iter()
+        .enumerate()
+        .flat_map(|(l, line)| std::iter::repeat_n(l as u32, line.len()))
+        .collect();
+
+    // Candidate connectors with the paper's cost w = |e| / alpha(midpoint).
+    let mut rejected = 0;
+    let mut candidates: Vec<(f64, u32, u32)> = Vec::with_capacity(tri.cross_edges.len());
+    for &(a, b) in &tri.cross_edges {
+        let (a, b) = (a.min(b), a.max(b));
+        if line_of[a as usize] == line_of[b as usize] {
+            continue;
+        }
+        let (pa, pb) = (pos[a as usize], pos[b as usize]);
+        if !admissible(region, pa, pb) {
+            rejected += 1;
+            continue;
+        }
+        let mid = pa + (pb - pa) * 0.5;
+        let alpha = density
+            .density(mid)
+            .filter(|d| d.is_finite())
+            .unwrap_or(0.0)
+            .max(params.min_density);
+        candidates.push(((pb - pa).norm() / alpha, a, b));
+    }
+    // Costs are finite and non-negative, so their bit patterns sort like the values.
+    candidates.sort_unstable_by_key(|&(c, a, b)| (c.to_bits(), a, b));
+
+    // Kruskal: streamline segments first (cost 0, they never form a cycle), then connectors.
+    let mut uf = UnionFind::new(n);
+    let mut tree = Vec::with_capacity(n);
+    let mut start = 0u32;
+    for line in lines {
+        for k in 1..line.len() as u32 {
+            uf.union(start + k - 1, start + k);
+            tree.push(JoinEdge {
+                a: start + k - 1,
+                b: start + k,
+                kind: JoinEdgeKind::Line,
+            });
+        }
+        start += line.len() as u32;
+    }
+    for &(_, a, b) in &candidates {
+        if uf.union(a, b) {
+            tree.push(JoinEdge {
+                a,
+                b,
+                kind: JoinEdgeKind::Connector,
+            });
+        }
+    }
+    let components = uf.sets;
+    let bridges = bridge_components(region, &pos, &mut uf, &mut tree, params);
+
+    let root = match params.entry {
+        Some(e) => nearest(&pos, e, |_| true).unwrap_or(0),
+        None => 0,
+    };
+    let mut path = traverse(&pos, &tree, root);
+    path.tree = tree;
+    path.components = components;
+    path.bridges = bridges;
+    path.rejected_connectors = rejected;
+    Ok(path)
+}
+
+fn check_finite(lines: &[Vec<Point>]) -> Result<(), Error> {
+    for (l, line) in lines.iter().enumerate() {
+        for (k, p) in line.iter().enumerate() {
+            if !(p.x.is_finite() && p.y.is_finite()) {
+                return Err(Error::NonFiniteVertex {
+                    line: l,
+                    index: k,
+                    x: p.x,
+                    y: p.y,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn check_triangulation(lines: &[Vec<Point>], tri: &LineTriangulation) -> Result<(), Error> {
+    let mismatch = |reason: String| Err(Error::TriangulationMismatch { reason });
+    let tri_lines = tri.offsets.len().saturating_sub(1);
+    if tri_lines != lines.len() {
+        return mismatch(format!(
+            "it has {tri_lines} lines, the input {}",
+            lines.len()
+        ));
+    }
+    if tri.offsets.first().is_some_and(|&o| o != 0) {
+        return mismatch(format!("its first offset is {}, not 0", tri.offsets[0]));
+    }
+    for (l, line) in lines.iter().enumerate() {
+        let found = tri.offsets[l + 1].checked_sub(tri.offsets[l]);
+        if found != Some(line.len()) {
+            return mismatch(format!(
+                "line {l} has {} vertices, the triangulation's offsets {} to {}",
+                line.len(),
+                tri.offsets[l],
+                tri.offsets[l + 1]
+            ));
+        }
+    }
+    let n = tri.offsets[lines.len()];
+    if let Some(&(a, b)) = tri
+        .cross_edges
+        .iter()
+        .find(|&&(a, b)| a.max(b) as usize >= n)
+    {
+        return mismatch(format!(
+            "cross edge ({a}, {b}) refers to a vertex beyond the {n} vertices"
+        ));
+    }
+    Ok(())
+}
+
+/// Whether the straight connector `a`-`b` stays in the region. An endpoint on the outline
+/// is fine (streamlines end there); touching or crossing the outline anywhere else is not,
+/// so a connector never runs outside the region or along its outline.
+pub fn admissible(region: &Region, a: Point, b: Point) -> bool {
+    let d = b - a;
+    let len = d.norm();
+    if len == 0.0 {
+        return region.contains(a);
+    }
+    if !region.contains(a + d * 0.5) {
+        return false;
+    }
+    // Leave out 1 micrometre at each end, where a line vertex may lie on the outline.
+    let t = (1e-3 / len).min(0.25);
+    region
+        .first_crossing(a + d * t, a + d * (1.0 - t))
+        .is_none()
+}
+
+/// The index of the point nearest to `p` among those `keep` accepts (smallest index on ties).
+fn nearest(pos: &[Point], p: Point, keep: impl Fn(usize) -> bool) -> Option<u32> {
+    let mut best: Option<(f64, usize)> = None;
+    for (i, q) in pos.iter().enumerate() {
+        if !keep(i) {
+            continue;
+        }
+        let d = (q - p).norm_squared();
+        if best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, i));
+        }
+    }
+    best.map(|(_, i)| i as u32)
+}
+
+/// Connects the components left by Kruskal with the shortest admissible connector between
+/// the smallest component and the rest, repeatedly. A component with no admissible
+/// connector at all stays apart (the traversal reaches it by a jump). Returns the number of
+/// bridges added.
+fn bridge_components(
+    region: &Region,
+    pos: &[Point],
+    uf: &mut UnionFind,
+    tree: &mut Vec<JoinEdge>,
+    params: &JoinParams,
+) -> usize {
+    let n = pos.len();
+    let mut stuck = vec![false; n];
+    let mut bridges = 0;
+    while uf.sets > 1 {
+        // Members per root, in vertex order (deterministic).
+        let mut members: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for v in 0..n as u32 {
+            let r = uf.find(v);
+            members[r as usize].push(v);
+        }
+        let Some(root) = (0..n)
+            .filter(|&r| !members[r].is_empty() && !stuck[r])
+            .min_by_key(|&r| (members[r].len(), members[r][0]))
+        else {
+            break;
+        };
+        let inside = &members[root];
+        let others: Vec<u32> = (0..n as u32)
+            .filter(|&v| uf.find(v) as usize != root)
+            .collect();
+        // Subsample both sides evenly so at most `max_bridge_candidates` pairs are examined.
+        let pairs = inside.len() as f64 * others.len() as f64;
+        let ratio = (pairs / params.max_bridge_candidates as f64)
+            .sqrt()
+            .max(1.0);
+        let (si, so) = (ratio.ceil() as usize, ratio.ceil() as usize);
+        let mut cand: Vec<(f64, u32, u32)> = Vec::new();
+        for &u in inside.iter().step_by(si) {
+            for &v in others.iter().step_by(so) {
+                cand.push(((pos[v as usize] - pos[u as usize]).norm_squared(), u, v));
+            }
+        }
+        cand.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        let found = cand
+            .iter()
+            .find(|&&(_, u, v)| admissible(region, pos[u as usize], pos[v as usize]));
+        match found {
+            Some(&(_, u, v)) => {
+                uf.union(u, v);
+                let r = uf.find(u) as usize;
+                stuck[r] = false;
+                tree.push(JoinEdge {
+                    a: u.min(v),
+                    b: u.max(v),
+                    kind: JoinEdgeKind::Bridge,
+                });
+                bridges += 1;
+            }
+            None => stuck[root] = true,
+        }
+    }
+    bridges
+}
+
+/// Depth-first walk of the spanning forest from `root`: every tree edge is traversed out and
+/// back (paper section 3.5). At each vertex the next vertex of the same line comes first, so
+/// the outward pass sews each line in one run and the excursions to neighbouring lines
+/// happen on the way back. Components the forest does not connect are reached by a jump,
+/// starting at their vertex nearest to the current position.
+fn traverse(pos: &[Point], tree: &[JoinEdge], root: u32) -> JoinedPath {
+    let n = pos.len();
+    // Adjacency in CSR form, each vertex's neighbours ordered by (kind, neighbour).
+    let mut deg = vec![0u32; n + 1];
+    for e in tree {
+        deg[e.a as usize + 1] += 1;
+        deg[e.b as usize + 1] += 1;
+    }
+    for i in 0..n {
+        deg[i + 1] += deg[i];
+    }
+    let mut fill = deg.clone();
+    let mut adj = vec![(JoinEdgeKind::Line, 0u32); tree.len() * 2];
+    for e in tree {
+        adj[fill[e.a as usize] as usize] = (e.kind, e.b);
+        fill[e.a as usize] += 1;
+        adj[fill[e.b as usize] as usize] = (e.kind, e.a);
+        fill[e.b as usize] += 1;
+    }
+    for v in 0..n {
+        adj[deg[v] as usize..deg[v + 1] as usize].sort_unstable();
+    }
+
+    let mut out = JoinedPath {
+        points: Vec::with_capacity(2 * n),
+        vertices: Vec::with_capacity(2 * n),
+        ..JoinedPath::default()
+    };
+    let mut visited = vec![false; n];
+    let mut next_root = Some(root);
+    // (vertex, next adjacency slot, kind of the edge that led here)
+    let mut stack: Vec<(u32, u32, JoinEdgeKind)> = Vec::new();
+    while let Some(r) = next_root {
+        if !out.points.is_empty() {
+            out.jumps_before.push(out.points.len());
+        }
+        visited[r as usize] = true;
+        out.points.push(pos[r as usize]);
+        out.vertices.push(r);
+        stack.push((r, deg[r as usize], JoinEdgeKind::Line));
+        while let Some(top) = stack.last_mut() {
+            let v = top.0;
+            if top.1 < deg[v as usize + 1] {
+                let (kind, w) = adj[top.1 as usize];
+                top.1 += 1;
+                if visited[w as usize] {
+                    continue;
+                }
+                visited[w as usize] = true;
+                out.add_length(kind, (pos[w as usize] - pos[v as usize]).norm());
+                out.points.push(pos[w as usize]);
+                out.vertices.push(w);
+                stack.push((w, deg[w as usize], kind));
+            } else {
+                let kind = top.2;
+                stack.pop();
+                if let Some(&(p, _, _)) = stack.last() {
+                    out.add_length(kind, (pos[p as usize] - pos[v as usize]).norm());
+                    out.points.push(pos[p as usize]);
+                    out.vertices.push(p);
+                }
+            }
+        }
+        let here = *out.points.last().unwrap_or(&pos[r as usize]);
+        next_root = nearest(pos, here, |i| !visited[i]);
+    }
+    out.jumps = out.jumps_before.len();
+    out
+}
+
+impl JoinedPath {
+    fn add_length(&mut self, kind: JoinEdgeKind, len: f64) {
+        match kind {
+            JoinEdgeKind::Line => self.line_length_mm += len,
+            JoinEdgeKind::Connector | JoinEdgeKind::Bridge => self.connector_length_mm += len,
+        }
+    }
+}
+
+/// Union-find with path halving and union by size.
+struct UnionFind {
+    parent: Vec<u32>,
+    size: Vec<u32>,
+    sets: usize,
+}
+
+impl UnionFind {
+    fn new(n: usize) -> UnionFind {
+        UnionFind {
+            parent: (0..n as u32).collect(),
+            size: vec![1; n],
+            sets: n,
+        }
+    }
+
+    fn find(&mut self, mut v: u32) -> u32 {
+        while self.parent[v as usize] != v {
+            let g = self.parent[self.parent[v as usize] as usize];
+            self.parent[v as usize] = g;
+            v = g;
+        }
+        v
+    }
+
+    /// Merges the sets of `a` and `b`; false when they were one set already.
+    fn union(&mut self, a: u32, b: u32) -> bool {
+        let (mut ra, mut rb) = (self.find(a), self.find(b));
+        if ra == rb {
+            return false;
+        }
+        if self.size[ra as usize] < self.size[rb as usize]
+            || (self.size[ra as usize] == self.size[rb as usize] && rb < ra)
+        {
+            std::mem::swap(&mut ra, &mut rb);
+        }
+        self.parent[rb as usize] = ra;
+        self.size[ra as usize] += self.size[rb as usize];
+        self.sets -= 1;
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use embroider_core::pt;
+
+    fn square(s: f64) -> Region {
+        Region::new(vec![pt(0.0, 0.0), pt(s, 0.0), pt(s, s), pt(0.0, s)]).unwrap()
+    }
+
+    #[test]
+    fn parallel_lines_make_one_doubled_path() {
+        let region = square(10.0);
+        let lines: Vec<Vec<Point>> = (0..4)
+            .map(|k| (0..6).map(|i| pt(1.0 + i as f64, 1.0 + k as f64)).collect())
+            .collect();
+        let alpha = |_: Point| Some(1.0);
+        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        assert_eq!(j.components, 1);
+        assert_eq!(j.jumps, 0);
+        // 4 lines x 5 segments + 3 connectors; every edge walked twice.
+        assert_eq!(j.tree.len(), 23);
+        assert_eq!(j.points.len(), 2 * 23 + 1);
+        assert_eq!(j.points.first(), j.points.last());
+        assert!((j.line_length_mm - 40.0).abs() < 1e-9);
+        // The three connectors are the unit-length rungs between neighbouring lines.
+        assert!((j.connector_length_mm - 6.0).abs() < 1e-9);
+        // The outward pass sews line 0 in one run.
+        assert_eq!(&j.vertices[..6], &[0, 1, 2, 3, 4, 5]);
+    }
+
+    #[test]
+    fn connectors_never_leave_a_concave_region() {
+        // A U shape: two arms joined at the bottom; lines in each arm.
+        let region = Region::new(vec![
+            pt(0.0, 0.0),
+            pt(3.0, 0.0),
+            pt(3.0, 7.0),
+            pt(7.0, 7.0),
+            pt(7.0, 0.0),
+            pt(10.0, 0.0),
+            pt(10.0, 10.0),
+            pt(0.0, 10.0),
+        ])
+        .unwrap();
+        let lines = vec![
+            vec![pt(1.5, 1.0), pt(1.5, 5.0), pt(1.5, 8.5)],
+            vec![pt(8.5, 1.0), pt(8.5, 5.0), pt(8.5, 8.5)],
+        ];
+        let alpha = |_: Point| Some(2.0);
+        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        assert_eq!(j.jumps, 0);
+        assert!(j.rejected_connectors > 0);
+        for w in j.points.windows(2) {
+            assert!(admissible(&region, w[0], w[1]), "{w:?}");
+        }
+    }
+
+    #[test]
+    fn unreachable_components_become_jumps() {
+        // Two lobes joined by a thin neck; no straight connector between the lines fits.
+        let region = Region::new(vec![
+            pt(0.0, 0.0),
+            pt(4.0, 0.0),
+            pt(4.0, 4.0),
+            pt(6.0, 4.0),
+            pt(6.0, 0.0),
+            pt(10.0, 0.0),
+            pt(10.0, 10.0),
+            pt(6.0, 10.0),
+            pt(6.0, 4.5),
+            pt(4.0, 4.5),
+            pt(4.0, 10.0),
+            pt(0.0, 10.0),
+        ])
+        .unwrap();
+        let lines = vec![
+            vec![pt(2.0, 8.0), pt(2.0, 9.0)],
+            vec![pt(8.0, 8.0), pt(8.0, 9.0)],
+        ];
+        let alpha = |_: Point| Some(2.0);
+        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        assert_eq!(j.components, 2);
+        assert_eq!(j.bridges, 0);
+        assert_eq!(j.jumps, 1);
+        assert_eq!(j.runs().count(), 2);
+        assert_eq!(j.points.len(), 6);
+    }
+
+    #[test]
+    fn the_delaunay_shortcut_equals_the_constrained_triangulation() {
+        // Parallel lines: every segment is a Delaunay edge, the shortcut applies.
+        let lines: Vec<Vec<Point>> = (0..5)
+            .map(|k| {
+                (0..20)
+                    .map(|i| pt(i as f64 * 0.4, k as f64 * 0.5 + 0.03 * (i as f64).sin()))
+                    .collect()
+            })
+            .collect();
+        assert_eq!(
+            triangulate(&lines, 1e-6).unwrap(),
+            triangulate_lines(&lines, 1e-6).unwrap()
+        );
+        // Long segments between close lines are not Delaunay edges: the fallback.
+        let lines = vec![
+            vec![pt(0.0, 0.0), pt(10.0, 0.0)],
+            (0..11).map(|i| pt(i as f64, 0.3)).collect(),
+        ];
+        assert_eq!(
+            triangulate(&lines, 1e-6).unwrap(),
+            triangulate_lines(&lines, 1e-6).unwrap()
+        );
+    }
+
+    #[test]
+    fn entry_and_mismatch() {
+        let region = square(10.0);
+        let lines = vec![
+            vec![pt(1.0, 1.0), pt(5.0, 1.0)],
+            vec![pt(1.0, 2.0), pt(5.0, 2.0)],
+        ];
+        let alpha = |_: Point| None;
+        let p = JoinParams {
+            entry: Some(pt(6.0, 2.5)),
+            ..JoinParams::default()
+        };
+        let j = join_lines(&region, &lines, &alpha, &p).unwrap();
+        assert_eq!(j.points[0], pt(5.0, 2.0));
+        let tri = triangulate_lines(&lines[..1], 1e-6).unwrap();
+        let e = join_lines_with(&region, &lines, &tri, &alpha, &p).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "triangulation does not match the lines: it has 1 lines, the input 2"
+        );
+        let bad = JoinParams {
+            min_density: f64::NAN,
+            ..JoinParams::default()
+        };
+        assert!(join_lines(&region, &lines, &alpha, &bad).is_err());
+        let empty = join_lines(&region, &[], &alpha, &JoinParams::default()).unwrap();
+        assert!(empty.points.is_empty());
+    }
+}

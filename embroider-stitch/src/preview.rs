@@ -1,0 +1,335 @@
+//! Previews of a [`Design`]: SVG (vector, in mm) and PNG (raster, on a fabric colour), so a
+//! person can judge the density and the direction of the stitches before sewing.
+//!
+//! Threads are drawn in stitching order, later stitches on top, with their real width. In
+//! the SVG, jumps are thin dashed grey lines on top of everything; the PNG leaves them out
+//! (they are not sewn; a trim cuts them away).
+
+use std::io::Write;
+
+use embroider_core::{BBox, Point, pt, require_positive};
+use image::{ImageEncoder, RgbImage};
+
+use crate::{Command, Design, Error, placeholder_thread};
+
+/// Largest PNG preview, in pixels (about 150 MB of RGB).
+pub const MAX_PREVIEW_PIXELS: u64 = 50_000_000;
+
+/// Parameters of [`render_svg`] and [`render_png`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreviewParams {
+    /// Drawn width of a thread, in mm. Default: 0.4 mm (the paper's thread width, section 4.3).
+    pub thread_width_mm: f64,
+    /// PNG scale, in pixels per mm. Default: 10 px/mm.
+    pub px_per_mm: f64,
+    /// Fabric (background) colour as 8-bit sRGB. Default: ivory `#F4EFE1`.
+    pub fabric: [u8; 3],
+    /// Empty border around the stitches, in mm. Default: 2 mm.
+    pub margin_mm: f64,
+    /// Whether the SVG shows jumps (thin, dashed, grey). Default: true.
+    pub show_jumps: bool,
+}
+
+impl Default for PreviewParams {
+    fn default() -> PreviewParams {
+        PreviewParams {
+            thread_width_mm: 0.4,
+            px_per_mm: 10.0,
+            fabric: [0xF4, 0xEF, 0xE1],
+            margin_mm: 2.0,
+            show_jumps: true,
+        }
+    }
+}
+
+impl PreviewParams {
+    /// Rejects NaN, zero and negative values (the margin may be zero).
+    pub fn validate(&self) -> Result<(), Error> {
+        require_positive("thread_width_mm", self.thread_width_mm)?;
+        require_positive("px_per_mm", self.px_per_mm)?;
+        embroider_core::require_range("margin_mm", self.margin_mm, 0.0, 1e4)?;
+        Ok(())
+    }
+}
+
+/// A polyline to draw: a run of consecutive stitches of one colour, or one jump.
+struct Stroke {
+    points: Vec<Point>,
+    rgb: [u8; 3],
+    jump: bool,
+}
+
+/// The design as strokes in stitching order.
+fn strokes(design: &Design) -> Vec<Stroke> {
+    let color = |block: usize| {
+        design
+            .threads
+            .get(block)
+            .map_or_else(|| placeholder_thread(block).rgb, |t| t.rgb)
+    };
+    let mut out = Vec::new();
+    let mut block = 0;
+    let mut run: Vec<Point> = Vec::new();
+    // The last penetration of the current run, and the last position the frame moved to.
+    let mut last: Option<Point> = None;
+    let mut pos = pt(0.0, 0.0);
+    let flush = |run: &mut Vec<Point>, out: &mut Vec<Stroke>, block: usize| {
+        if !run.is_empty() {
+            out.push(Stroke {
+                points: std::mem::take(run),
+                rgb: color(block),
+                jump: false,
+            });
+        }
+    };
+    for s in &design.stitches {
+        match s.command {
+            Command::Stitch => {
+                if run.is_empty()
+                    && let Some(p) = last
+                {
+                    // The thread runs from the last penetration of this block.
+                    run.push(p);
+                }
+                run.push(s.pos());
+                last = Some(s.pos());
+                pos = s.pos();
+            }
+            Command::Jump => {
+                flush(&mut run, &mut out, block);
+                out.push(Stroke {
+                    points: vec![pos, s.pos()],
+                    rgb: [128, 128, 128],
+                    jump: true,
+                });
+                last = None;
+                pos = s.pos();
+            }
+            Command::Trim | Command::End => {
+                flush(&mut run, &mut out, block);
+                last = None;
+            }
+            Command::ColorChange => {
+                flush(&mut run, &mut out, block);
+                block += 1;
+                last = None;
+            }
+        }
+    }
+    flush(&mut run, &mut out, block);
+    // Jumps that do not move (a jump to the origin first) draw nothing.
+    out.retain(|s| !(s.jump && s.points[0] == s.points[1]));
+    out
+}
+
+/// The box drawn: the stitches' bounds (or a point at the origin) with the margin.
+fn view_box(design: &Design, params: &PreviewParams) -> BBox {
+    let b = design
+        .stitches
+        .iter()
+        .filter(|s| s.command == Command::Stitch)
+        .map(|s| s.pos())
+        .fold(None::<BBox>, |acc, p| {
+            Some(match acc {
+                Some(mut b) => {
+                    b.include(p);
+                    b
+                }
+                None => BBox::new(p, p),
+            })
+        })
+        .unwrap_or_else(|| BBox::new(pt(0.0, 0.0), pt(0.0, 0.0)));
+    b.inflate(params.margin_mm + params.thread_width_mm / 2.0)
+}
+
+fn hex(rgb: [u8; 3]) -> String {
+    format!("#{:02x}{:02x}{:02x}", rgb[0], rgb[1], rgb[2])
+}
+
+/// Writes an SVG preview: a `viewBox` in design millimetres (y down, as the design), the
+/// fabric as background, each run of stitches as a polyline of its thread's colour and
+/// width, in stitching order. Numbers are written with 3 decimals, so the output is
+/// byte-for-byte deterministic. Jumps (outside the design's stitch bounds too) are clipped
+/// to the view.
+pub fn render_svg(design: &Design, params: &PreviewParams, mut w: impl Write) -> Result<(), Error> {
+    params.validate()?;
+    let vb = view_box(design, params);
+    let (x0, y0, vw, vh) = (vb.min.x, vb.min.y, vb.width(), vb.height());
+    let mut s = String::new();
+    s.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    s.push_str(&format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{vw:.3}mm\" height=\"{vh:.3}mm\" viewBox=\"{x0:.3} {y0:.3} {vw:.3} {vh:.3}\">\n"
+    ));
+    s.push_str(&format!(
+        "<rect x=\"{x0:.3}\" y=\"{y0:.3}\" width=\"{vw:.3}\" height=\"{vh:.3}\" fill=\"{}\"/>\n",
+        hex(params.fabric)
+    ));
+    let all = strokes(design);
+    s.push_str(&format!(
+        "<g fill=\"none\" stroke-linecap=\"round\" stroke-linejoin=\"round\" stroke-width=\"{:.3}\">\n",
+        params.thread_width_mm
+    ));
+    for st in all.iter().filter(|st| !st.jump) {
+        s.push_str(&format!("<polyline stroke=\"{}\" points=\"", hex(st.rgb)));
+        for (i, p) in st.points.iter().enumerate() {
+            if i > 0 {
+                s.push(' ');
+            }
+            s.push_str(&format!("{:.3},{:.3}", p.x, p.y));
+        }
+        s.push_str("\"/>\n");
+    }
+    s.push_str("</g>\n");
+    if params.show_jumps {
+        let width = params.thread_width_mm / 4.0;
+        s.push_str(&format!(
+            "<g fill=\"none\" stroke=\"#808080\" stroke-width=\"{width:.3}\" stroke-dasharray=\"{:.3} {:.3}\">\n",
+            4.0 * width,
+            4.0 * width
+        ));
+        for st in all.iter().filter(|st| st.jump) {
+            let (a, b) = (st.points[0], st.points[1]);
+            s.push_str(&format!(
+                "<line x1=\"{:.3}\" y1=\"{:.3}\" x2=\"{:.3}\" y2=\"{:.3}\"/>\n",
+                a.x, a.y, b.x, b.y
+            ));
+        }
+        s.push_str("</g>\n");
+    }
+    s.push_str("</svg>\n");
+    w.write_all(s.as_bytes())?;
+    Ok(())
+}
+
+/// Renders a PNG-ready preview: every stitch as an anti-aliased line of the thread's width
+/// with round ends, in stitching order, on the fabric colour, at `px_per_mm`. Pixel
+/// coverage is the distance from the pixel centre to the stitch (a one-pixel ramp at the
+/// thread's edge), so the result is deterministic.
+pub fn render_png(design: &Design, params: &PreviewParams) -> Result<RgbImage, Error> {
+    params.validate()?;
+    let vb = view_box(design, params);
+    let s = params.px_per_mm;
+    let width = (vb.width() * s).ceil().max(1.0);
+    let height = (vb.height() * s).ceil().max(1.0);
+    if width * height > MAX_PREVIEW_PIXELS as f64 {
+        return Err(Error::PreviewTooLarge {
+            width: width as u64,
+            height: height as u64,
+            limit: MAX_PREVIEW_PIXELS,
+        });
+    }
+    let (w, h) = (width as u32, height as u32);
+    let mut img = RgbImage::from_pixel(w, h, image::Rgb(params.fabric));
+    let r = params.thread_width_mm * s / 2.0;
+    let to_px = |p: Point| pt((p.x - vb.min.x) * s, (p.y - vb.min.y) * s);
+    for st in strokes(design).iter().filter(|st| !st.jump) {
+        if st.points.len() == 1 {
+            let p = to_px(st.points[0]);
+            draw_segment(&mut img, p, p, r, st.rgb);
+        }
+        for seg in st.points.windows(2) {
+            draw_segment(&mut img, to_px(seg[0]), to_px(seg[1]), r, st.rgb);
+        }
+    }
+    Ok(img)
+}
+
+/// Blends a thick segment `a`-`b` (pixel coordinates, radius `r` px) into the image.
+fn draw_segment(img: &mut RgbImage, a: Point, b: Point, r: f64, rgb: [u8; 3]) {
+    let (w, h) = (img.width() as i64, img.height() as i64);
+    let reach = r + 1.0;
+    let x_lo = ((a.x.min(b.x) - reach).floor() as i64).max(0);
+    let x_hi = ((a.x.max(b.x) + reach).ceil() as i64).min(w - 1);
+    let y_lo = ((a.y.min(b.y) - reach).floor() as i64).max(0);
+    let y_hi = ((a.y.max(b.y) + reach).ceil() as i64).min(h - 1);
+    for y in y_lo..=y_hi {
+        for x in x_lo..=x_hi {
+            let c = pt(x as f64 + 0.5, y as f64 + 0.5);
+            let (_, q) = embroider_core::closest_on_segment(c, a, b);
+            let d = (c - q).norm();
+            // Full inside, a one-pixel ramp across the edge; a line thinner than a pixel
+            // covers at most its width.
+            let cov = (r + 0.5 - d).min(2.0 * r).clamp(0.0, 1.0);
+            if cov <= 0.0 {
+                continue;
+            }
+            let px = img.get_pixel_mut(x as u32, y as u32);
+            for (c, &t) in px.0.iter_mut().zip(&rgb) {
+                let old = f64::from(*c);
+                *c = (old + (f64::from(t) - old) * cov).round() as u8;
+            }
+        }
+    }
+}
+
+/// Renders the PNG preview ([`render_png`]) and encodes it to `w`.
+pub fn write_png(design: &Design, params: &PreviewParams, w: impl Write) -> Result<(), Error> {
+    let img = render_png(design, params)?;
+    image::codecs::png::PngEncoder::new(w)
+        .write_image(
+            img.as_raw(),
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| match e {
+            image::ImageError::IoError(io) => Error::Io(io),
+            other => Error::Image(other.to_string()),
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny() -> Design {
+        let mut d = Design::default();
+        d.jump_to(pt(0.0, 0.0));
+        d.stitch_to(pt(0.0, 0.0));
+        d.stitch_to(pt(5.0, 0.0));
+        d.stitch_to(pt(5.0, 5.0));
+        d.trim();
+        d.jump_to(pt(10.0, 5.0));
+        d.stitch_to(pt(10.0, 5.0));
+        d.stitch_to(pt(10.0, 8.0));
+        d.end();
+        d
+    }
+
+    #[test]
+    fn strokes_follow_runs() {
+        let s = strokes(&tiny());
+        let runs: Vec<usize> = s
+            .iter()
+            .filter(|s| !s.jump)
+            .map(|s| s.points.len())
+            .collect();
+        assert_eq!(runs, vec![3, 2]);
+        // The first jump starts and ends at the origin: dropped; the second starts where
+        // the trim was.
+        let jumps: Vec<&Stroke> = s.iter().filter(|s| s.jump).collect();
+        assert_eq!(jumps.len(), 1);
+        assert_eq!(jumps[0].points, vec![pt(5.0, 5.0), pt(10.0, 5.0)]);
+    }
+
+    #[test]
+    fn png_draws_threads_where_stitches_are() {
+        let p = PreviewParams::default();
+        let img = render_png(&tiny(), &p).unwrap();
+        // Margin 2 mm + half a thread: the stitch (0, 0)-(5, 0) is at y = 2.2 mm = 22 px.
+        assert_eq!((img.width(), img.height()), (144, 124));
+        assert_eq!(img.get_pixel(40, 22).0, [0, 0, 0]);
+        assert_eq!(img.get_pixel(40, 60).0, p.fabric);
+        // Anti-aliased edge of a 0.45 mm thread (its edge at 24.25 px): neither fabric nor
+        // thread.
+        let thick = PreviewParams {
+            thread_width_mm: 0.45,
+            margin_mm: 2.0 - 0.025,
+            ..PreviewParams::default()
+        };
+        let img = render_png(&tiny(), &thick).unwrap();
+        assert_eq!(img.get_pixel(40, 23).0, [0, 0, 0]);
+        let edge = img.get_pixel(40, 24).0;
+        assert!(edge != [0, 0, 0] && edge != p.fabric, "{edge:?}");
+    }
+}

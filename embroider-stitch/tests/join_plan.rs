@@ -1,0 +1,427 @@
+//! Properties of joining (paper section 3.5), stitch planning, layers and previews, on
+//! generated inputs (fixed seeds).
+
+use std::collections::HashMap;
+
+use embroider_color::Thread;
+use embroider_core::{Point, Region, pt, triangulate_lines};
+use embroider_stitch::{
+    Command, Design, Format, JoinEdgeKind, JoinParams, JoinedPath, LayerParams, PlanParams,
+    PreviewParams, add_layer, admissible, join_lines, join_lines_with, plan_stitches, render_png,
+    render_svg, write_png,
+};
+use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+/// A star-shaped (possibly concave) region around (20, 20).
+fn star(radii: &[f64]) -> Region {
+    let n = radii.len();
+    let v = radii
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let t = i as f64 / n as f64 * std::f64::consts::TAU;
+            pt(20.0 + r * t.cos(), 20.0 + r * t.sin())
+        })
+        .collect();
+    Region::new(v).expect("a star polygon is simple")
+}
+
+/// Wavy near-horizontal lines across the region's box, `spacing` apart, vertices every
+/// `step` mm, cut into the runs that stay inside the region.
+fn lines_in(region: &Region, spacing: f64, step: f64, wave: f64, phase: f64) -> Vec<Vec<Point>> {
+    let b = region.bbox();
+    let mut out = Vec::new();
+    let mut y = b.min.y + spacing / 2.0;
+    while y < b.max.y {
+        let mut run: Vec<Point> = Vec::new();
+        let mut x = b.min.x;
+        while x <= b.max.x {
+            let p = pt(x, y + wave * (0.3 * x + phase + y).sin());
+            let ok = region.signed_distance(p) < -0.05
+                && run
+                    .last()
+                    .is_none_or(|&q| region.first_crossing(q, p).is_none());
+            if ok {
+                run.push(p);
+            } else if !run.is_empty() {
+                out.push(std::mem::take(&mut run));
+            }
+            x += step;
+        }
+        if !run.is_empty() {
+            out.push(run);
+        }
+        y += spacing;
+    }
+    out
+}
+
+fn check_joined(region: &Region, lines: &[Vec<Point>], j: &JoinedPath) {
+    let n: usize = lines.iter().map(Vec::len).sum();
+    let flat: Vec<Point> = lines.iter().flatten().copied().collect();
+    let mut line_of = Vec::new();
+    for (l, line) in lines.iter().enumerate() {
+        line_of.extend(std::iter::repeat_n(l, line.len()));
+    }
+    // Every vertex visited; points and vertices agree.
+    assert_eq!(j.points.len(), j.vertices.len());
+    let mut seen = vec![false; n];
+    for (p, &v) in j.points.iter().zip(&j.vertices) {
+        assert_eq!(*p, flat[v as usize]);
+        seen[v as usize] = true;
+    }
+    assert!(seen.iter().all(|&s| s), "a vertex is not visited");
+    // The tree spans every line: all segments in it, and its components are the path's runs.
+    let segments: usize = lines.iter().map(|l| l.len().saturating_sub(1)).sum();
+    let line_edges = j
+        .tree
+        .iter()
+        .filter(|e| e.kind == JoinEdgeKind::Line)
+        .count();
+    assert_eq!(line_edges, segments);
+    assert_eq!(
+        j.tree.len() + 1 + j.jumps,
+        n,
+        "the tree is a spanning forest"
+    );
+    assert_eq!(j.jumps, j.jumps_before.len());
+    // Every move is a streamline segment or an admissible connector, and every tree edge is
+    // walked exactly twice.
+    let mut walked: HashMap<(u32, u32), usize> = HashMap::new();
+    for i in 1..j.points.len() {
+        if j.jumps_before.contains(&i) {
+            continue;
+        }
+        let (a, b) = (j.vertices[i - 1], j.vertices[i]);
+        *walked.entry((a.min(b), a.max(b))).or_default() += 1;
+        let same_line = line_of[a as usize] == line_of[b as usize] && a.abs_diff(b) == 1;
+        assert!(
+            same_line || admissible(region, j.points[i - 1], j.points[i]),
+            "move {i} {:?} -> {:?} leaves the region",
+            j.points[i - 1],
+            j.points[i]
+        );
+    }
+    assert_eq!(walked.len(), j.tree.len());
+    for e in &j.tree {
+        assert_eq!(walked.get(&(e.a, e.b)), Some(&2), "{e:?}");
+    }
+    let line_len: f64 = lines
+        .iter()
+        .flat_map(|l| l.windows(2).map(|w| (w[1] - w[0]).norm()))
+        .sum();
+    assert!((j.line_length_mm - 2.0 * line_len).abs() < 1e-6 * (1.0 + line_len));
+}
+
+fn alpha(p: Point) -> Option<f64> {
+    Some(1.5 + 0.05 * p.x)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, rng_seed: RngSeed::Fixed(0x501E), ..ProptestConfig::default() })]
+
+    #[test]
+    fn joined_paths_are_continuous_and_stay_inside(
+        radii in prop::collection::vec(6.0f64..18.0, 5..12),
+        spacing in 0.4f64..1.5,
+        step in 0.3f64..1.2,
+        wave in 0.0f64..0.3,
+        phase in 0.0f64..6.0,
+    ) {
+        let region = star(&radii);
+        let lines = lines_in(&region, spacing, step, wave, phase);
+        prop_assume!(!lines.is_empty());
+        let params = JoinParams { entry: Some(pt(0.0, 0.0)), ..JoinParams::default() };
+        let j = join_lines(&region, &lines, &alpha, &params).unwrap();
+        check_joined(&region, &lines, &j);
+        // Deterministic, and the same with a triangulation computed beforehand.
+        let again = join_lines(&region, &lines, &alpha, &params).unwrap();
+        prop_assert_eq!(&again, &j);
+        let tri = triangulate_lines(&lines, params.merge_tolerance_mm).unwrap();
+        let with = join_lines_with(&region, &lines, &tri, &alpha, &params).unwrap();
+        prop_assert_eq!(&with, &j);
+    }
+
+    #[test]
+    fn a_rectangle_is_one_path_without_jumps(
+        w in 5.0f64..40.0,
+        h in 3.0f64..20.0,
+        spacing in 0.3f64..1.0,
+        step in 0.3f64..1.0,
+        wave in 0.0f64..0.2,
+    ) {
+        let region = Region::new(vec![pt(0.0, 0.0), pt(w, 0.0), pt(w, h), pt(0.0, h)]).unwrap();
+        let lines = lines_in(&region, spacing, step, wave, 0.0);
+        prop_assume!(!lines.is_empty());
+        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        check_joined(&region, &lines, &j);
+        prop_assert_eq!(j.jumps, 0);
+        prop_assert_eq!(j.components, 1);
+        prop_assert_eq!(j.points.first(), j.points.last());
+    }
+}
+
+/// A path of gentle bends (at most 0.15 rad per vertex, a radius above 2 mm) with occasional
+/// sharp corners and
+/// turn-arounds; every segment at least 0.35 mm.
+fn wiggly_path() -> impl Strategy<Value = Vec<Point>> {
+    prop::collection::vec((0.35f64..2.5, -1.0f64..1.0, 0u8..10), 2..60).prop_map(|steps| {
+        let mut p = pt(0.0, 0.0);
+        let mut heading: f64 = 0.0;
+        let mut out = vec![p];
+        for (len, turn, kind) in steps {
+            heading += match kind {
+                0 => std::f64::consts::PI,
+                1 => 1.2 + turn.abs(),
+                _ => turn * 0.15,
+            };
+            p += embroider_core::Vector::new(heading.cos(), heading.sin()) * len;
+            out.push(p);
+        }
+        out
+    })
+}
+
+/// Whether path vertex `i` is a sharp corner (turn above 60 degrees).
+fn corner_points(path: &[Point]) -> Vec<Point> {
+    (1..path.len().saturating_sub(1))
+        .filter(|&i| {
+            let (u, v) = (path[i] - path[i - 1], path[i + 1] - path[i]);
+            u.dot(&v) / (u.norm() * v.norm()) < 0.5
+        })
+        .map(|i| path[i])
+        .collect()
+}
+
+/// Locates each needle point on the path, walking forward: the segment index and the
+/// point's arclength.
+fn locate(path: &[Point], needles: &[Point]) -> Vec<(usize, f64)> {
+    let mut cum = vec![0.0];
+    for w in path.windows(2) {
+        cum.push(cum[cum.len() - 1] + (w[1] - w[0]).norm());
+    }
+    let mut seg = 0;
+    let mut last_s = 0.0f64;
+    let mut out = Vec::new();
+    for &q in needles {
+        let mut found = None;
+        for k in seg..path.len() - 1 {
+            let (t, c) = embroider_core::closest_on_segment(q, path[k], path[k + 1]);
+            let s = cum[k] + t * (path[k + 1] - path[k]).norm();
+            if (c - q).norm() < 1e-7 && s >= last_s - 1e-9 {
+                found = Some((k, s));
+                break;
+            }
+        }
+        let (k, s) = found.expect("every needle point lies on the path, in order");
+        seg = k;
+        last_s = s;
+        out.push((k, s));
+    }
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 128, rng_seed: RngSeed::Fixed(0x57C4), ..ProptestConfig::default() })]
+
+    #[test]
+    fn stitches_respect_lengths_and_tolerance(path in wiggly_path()) {
+        let params = PlanParams { tie_stitches: 0, ..PlanParams::default() };
+        let s = plan_stitches(&path, &params).unwrap();
+        prop_assert_eq!(s.first(), path.first());
+        prop_assert_eq!(s.last(), path.last());
+        let corners = corner_points(&path);
+        let total: f64 = path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        for w in s.windows(2) {
+            let l = (w[1] - w[0]).norm();
+            prop_assert!(l <= params.max_stitch_mm + 1e-9, "stitch of {l} mm");
+            if total >= params.min_stitch_mm {
+                prop_assert!(l >= params.min_corner_stitch_mm - 1e-9, "stitch of {l} mm");
+            }
+            if l < params.min_stitch_mm - 1e-9 {
+                // Only into or out of a kept sharp corner.
+                let at_corner = corners.iter().any(|c| *c == w[0] || *c == w[1]);
+                prop_assert!(at_corner, "short stitch of {l} mm away from corners");
+            }
+        }
+        // Chords within the tolerance of the path they replace.
+        let at = locate(&path, &s);
+        for k in 1..at.len() {
+            let (a, b) = (s[k - 1], s[k]);
+            for v in &path[at[k - 1].0 + 1..=at[k].0] {
+                let (_, c) = embroider_core::closest_on_segment(*v, a, b);
+                prop_assert!((v - c).norm() <= params.tolerance_mm + 1e-9,
+                    "vertex {v:?} is {} mm from stitch {a:?} -> {b:?}", (v - c).norm());
+            }
+        }
+        prop_assert_eq!(plan_stitches(&path, &params).unwrap(), s);
+    }
+
+    #[test]
+    fn locks_are_short_and_layers_have_no_jumps(path in wiggly_path()) {
+        let params = PlanParams::default();
+        let s = plan_stitches(&path, &params).unwrap();
+        let total: f64 = path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        if total >= 4.0 * params.tie_stitch_mm {
+            // 3 locks at each end, each at most the lock length.
+            for w in s[..4].windows(2).chain(s[s.len() - 4..].windows(2)) {
+                prop_assert!((w[1] - w[0]).norm() <= params.tie_stitch_mm + 1e-9);
+            }
+            prop_assert_eq!(s[0], s[2]);
+            prop_assert_eq!(s[s.len() - 1], s[s.len() - 3]);
+        }
+        let mut d = Design::new("p", vec![]);
+        add_layer(&mut d, &s, &thread([10, 20, 30]), &LayerParams::default()).unwrap();
+        let c = d.counts();
+        prop_assert_eq!(c.jumps, 1);
+        prop_assert_eq!(c.stitches, s.len());
+        prop_assert_eq!(d.stitches[0].command, Command::Jump);
+        prop_assert!(d.stitches[1..].iter().all(|r| r.command == Command::Stitch));
+    }
+}
+
+fn thread(rgb: [u8; 3]) -> Thread {
+    Thread {
+        brand: "custom".into(),
+        code: String::new(),
+        name: format!("{rgb:?}"),
+        rgb,
+    }
+}
+
+/// Region -> lines -> joined path -> needle points -> design -> file and previews.
+fn sample_design() -> Design {
+    let region = star(&[12.0, 9.0, 14.0, 8.0, 13.0, 10.0, 11.0]);
+    let lines = lines_in(&region, 0.5, 0.4, 0.1, 0.0);
+    let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+    let plan = PlanParams::default();
+    let mut d = Design::new("sample", vec![]);
+    let lp = LayerParams::default();
+    for run in j.runs() {
+        add_layer(
+            &mut d,
+            &plan_stitches(run, &plan).unwrap(),
+            &thread([180, 30, 40]),
+            &lp,
+        )
+        .unwrap();
+    }
+    let b = embroider_core::BBox::from_points(&j.points).unwrap();
+    let under = plan_stitches(&[b.min, pt(b.max.x, b.min.y)], &plan).unwrap();
+    add_layer(&mut d, &under, &thread([20, 40, 160]), &lp).unwrap();
+    d.end();
+    d
+}
+
+#[test]
+fn a_joined_layer_becomes_a_valid_design() {
+    let d = sample_design();
+    d.validate().unwrap();
+    let c = d.counts();
+    assert_eq!(c.color_changes, 1);
+    assert!(c.stitches > 500);
+    let lengths = d.stitch_lengths().unwrap();
+    assert!(lengths.min >= 0.3 - 1e-9, "{lengths:?}");
+    assert!(lengths.max <= 3.0 + 1e-9, "{lengths:?}");
+    let mut bytes = Vec::new();
+    Format::Dst.write(&d, &mut bytes).unwrap();
+    let read = Format::Dst.read(&bytes[..]).unwrap();
+    assert_eq!(read.counts().color_changes, 1);
+}
+
+#[test]
+fn svg_preview_is_well_formed() {
+    let d = sample_design();
+    let mut out = Vec::new();
+    render_svg(&d, &PreviewParams::default(), &mut out).unwrap();
+    let svg = String::from_utf8(out.clone()).unwrap();
+    assert!(svg.starts_with("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg "));
+    assert!(svg.ends_with("</svg>\n"));
+    assert_eq!(svg.matches("<svg").count(), 1);
+    assert_eq!(svg.matches("<g ").count(), svg.matches("</g>").count());
+    assert!(svg.contains("stroke=\"#b41e28\"") && svg.contains("stroke=\"#1428a0\""));
+    assert!(svg.contains("stroke-width=\"0.400\""));
+    for tag in svg.split('<').skip(1) {
+        let closed = tag.starts_with('/') || tag.starts_with('?') || tag.contains("/>");
+        let opens = tag.starts_with("svg") || tag.starts_with("g ");
+        assert!(closed || opens, "unclosed tag <{tag}");
+    }
+    assert_eq!(
+        svg.matches("<polyline").count(),
+        svg.matches("/>").count() - 1 - svg.matches("<line").count()
+    );
+    // Deterministic bytes.
+    let mut again = Vec::new();
+    render_svg(&d, &PreviewParams::default(), &mut again).unwrap();
+    assert_eq!(again, out);
+}
+
+#[test]
+fn png_preview_shows_the_stitches() {
+    let d = sample_design();
+    let p = PreviewParams::default();
+    let img = render_png(&d, &p).unwrap();
+    let b = d.bounds().unwrap();
+    let origin = b.min - embroider_core::Vector::new(1.0, 1.0) * (p.margin_mm + 0.2);
+    // Every stitch position is drawn in a thread colour, not the fabric.
+    for s in d.stitches.iter().filter(|s| s.command == Command::Stitch) {
+        let x = ((s.x - origin.x) * p.px_per_mm) as u32;
+        let y = ((s.y - origin.y) * p.px_per_mm) as u32;
+        assert_ne!(img.get_pixel(x, y).0, p.fabric, "({}, {})", s.x, s.y);
+    }
+    // The corners of the margin stay fabric.
+    assert_eq!(img.get_pixel(0, 0).0, p.fabric);
+    let mut png = Vec::new();
+    write_png(&d, &p, &mut png).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let decoded = image::load_from_memory(&png).unwrap().to_rgb8();
+    assert_eq!(decoded, img);
+    let mut again = Vec::new();
+    write_png(&d, &p, &mut again).unwrap();
+    assert_eq!(again, png);
+    let huge = PreviewParams {
+        px_per_mm: 1e4,
+        ..PreviewParams::default()
+    };
+    assert!(render_png(&d, &huge).is_err());
+}
+
+/// The whole layer on the engine's own output: streamlines of a turning field in a
+/// concave region, regularised, joined, planned and added to a design.
+#[test]
+fn engine_streamlines_join_into_one_layer() {
+    use embroider_core::{EngineParams, RegularizeParams, Vector, regularize, streamlines};
+    let region = star(&[12.0, 8.0, 13.0, 9.0, 12.5, 8.5]);
+    let v = |p: Point| {
+        let t = 0.3 + 0.04 * (p.x - 20.0);
+        Some(Vector::new(t.cos(), t.sin()))
+    };
+    let a = |p: Point| Some(1.2 + 0.03 * (p.y - 8.0).max(0.0));
+    let s = streamlines(&region, &v, &a, &EngineParams::default()).unwrap();
+    let lines: Vec<Vec<Point>> = s.lines.iter().map(|l| l.points.clone()).collect();
+    assert!(lines.len() > 20, "{} lines", lines.len());
+    let r = regularize(&region, &lines, &v, &a, &RegularizeParams::default()).unwrap();
+    let j = join_lines(&region, &r.lines, &a, &JoinParams::default()).unwrap();
+    check_joined(&region, &r.lines, &j);
+    assert_eq!(
+        j.jumps, 0,
+        "{} components, {} bridges",
+        j.components, j.bridges
+    );
+    let plan = PlanParams::default();
+    let needles = plan_stitches(&j.points, &plan).unwrap();
+    let mut d = Design::new("engine", vec![]);
+    add_layer(
+        &mut d,
+        &needles,
+        &thread([90, 20, 60]),
+        &LayerParams::default(),
+    )
+    .unwrap();
+    d.end();
+    d.validate().unwrap();
+    assert_eq!(d.counts().jumps, 1);
+    let l = d.stitch_lengths().unwrap();
+    assert!(l.min >= 0.3 - 1e-9 && l.max <= 3.0 + 1e-9, "{l:?}");
+}

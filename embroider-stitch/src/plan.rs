@@ -21,7 +21,9 @@ pub struct PlanParams {
     pub min_stitch_mm: f64,
     /// Shortest stitch allowed into or out of a kept sharp corner, in mm, so the thread
     /// follows a short connector (0.4 mm between lines at 2.5 lines/mm) instead of cutting
-    /// across it. Must not exceed `min_stitch_mm`. Default: 0.3 mm.
+    /// across it. Must not exceed `min_stitch_mm`. Default: 0.45 mm: machine files round
+    /// both ends of a stitch to 0.1 mm, which can shorten it by up to 0.14 mm, and nothing
+    /// under 0.3 mm may reach a file.
     pub min_corner_stitch_mm: f64,
     /// Largest distance between a stitch (the chord between two needle points) and the path
     /// it replaces, in mm. Default: 0.1 mm (Ink/Stitch's running-stitch tolerance).
@@ -44,7 +46,7 @@ impl Default for PlanParams {
         PlanParams {
             max_stitch_mm: 3.0,
             min_stitch_mm: 0.5,
-            min_corner_stitch_mm: 0.3,
+            min_corner_stitch_mm: 0.45,
             tolerance_mm: 0.1,
             corner_angle_deg: 60.0,
             tie_stitches: 3,
@@ -476,15 +478,16 @@ mod tests {
 
     #[test]
     fn short_connectors_are_followed_and_tiny_ones_cut() {
-        // A 0.4 mm rung between two lines: kept (above the corner minimum).
-        let p = [pt(0.0, 0.0), pt(3.0, 0.0), pt(3.0, 0.4), pt(0.0, 0.4)];
+        // A 0.5 mm rung between two lines: kept (above the corner minimum, 0.45 mm).
+        let p = [pt(0.0, 0.0), pt(3.0, 0.0), pt(3.0, 0.5), pt(0.0, 0.5)];
         let s = plan_stitches(&p, &no_ties()).unwrap();
-        assert!(s.contains(&pt(3.0, 0.0)) && s.contains(&pt(3.0, 0.4)));
-        // A 0.1 mm one: cut across, and no stitch under the corner minimum.
+        assert!(s.contains(&pt(3.0, 0.0)) && s.contains(&pt(3.0, 0.5)));
+        // A 0.1 mm one: cut across, and no stitch under the corner minimum, so none under
+        // 0.3 mm once a file rounds both ends to 0.1 mm.
         let p = [pt(0.0, 0.0), pt(3.0, 0.0), pt(3.0, 0.1), pt(0.0, 0.1)];
         let s = plan_stitches(&p, &no_ties()).unwrap();
         for w in s.windows(2) {
-            assert!((w[1] - w[0]).norm() >= 0.3 - 1e-12, "{s:?}");
+            assert!((w[1] - w[0]).norm() >= 0.45 - 1e-12, "{s:?}");
         }
     }
 

@@ -163,10 +163,10 @@ proptest! {
 }
 
 /// A path of gentle bends (at most 0.15 rad per vertex, a radius above 2 mm) with occasional
-/// sharp corners and
-/// turn-arounds; every segment at least 0.35 mm.
+/// sharp corners and turn-arounds; every segment at least the corner minimum (0.45 mm), below
+/// which corners are cut (docs/stitching.md).
 fn wiggly_path() -> impl Strategy<Value = Vec<Point>> {
-    prop::collection::vec((0.35f64..2.5, -1.0f64..1.0, 0u8..10), 2..60).prop_map(|steps| {
+    prop::collection::vec((0.45f64..2.5, -1.0f64..1.0, 0u8..10), 2..60).prop_map(|steps| {
         let mut p = pt(0.0, 0.0);
         let mut heading: f64 = 0.0;
         let mut out = vec![p];
@@ -233,13 +233,16 @@ proptest! {
         prop_assert_eq!(s.last(), path.last());
         let corners = corner_points(&path);
         let total: f64 = path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+        // A path that never gets a corner minimum away from its start (a tiny out-and-back)
+        // cannot be sewn with stitches that long.
+        let reach = path.iter().map(|p| (p - path[0]).norm()).fold(0.0, f64::max);
         for w in s.windows(2) {
             let l = (w[1] - w[0]).norm();
             prop_assert!(l <= params.max_stitch_mm + 1e-9, "stitch of {l} mm");
-            if total >= params.min_stitch_mm {
+            if total >= params.min_stitch_mm && reach >= params.min_corner_stitch_mm {
                 prop_assert!(l >= params.min_corner_stitch_mm - 1e-9, "stitch of {l} mm");
             }
-            if l < params.min_stitch_mm - 1e-9 {
+            if l < params.min_stitch_mm - 1e-9 && reach >= params.min_corner_stitch_mm {
                 // Only into or out of a kept sharp corner.
                 let at_corner = corners.iter().any(|c| *c == w[0] || *c == w[1]);
                 prop_assert!(at_corner, "short stitch of {l} mm away from corners");

@@ -133,6 +133,44 @@ pub fn triangulate_lines(
     })
 }
 
+/// The cross edges of the plain Delaunay triangulation, when that already holds every
+/// streamline segment and merges no vertex: it then is the constrained triangulation (whose
+/// constraints are all Delaunay edges already), at a third less cost. The usual case, as the
+/// vertices along a line are closer than the lines are apart. `None` otherwise.
+fn delaunay_shortcut(
+    input: &[Vtx],
+    vertices: &[VertexRef],
+    offsets: &[usize],
+    lines: &[Vec<Point>],
+    merge_tolerance: f64,
+) -> Option<Vec<(u32, u32)>> {
+    let dt = spade::DelaunayTriangulation::<Vtx>::bulk_load(input.to_vec()).ok()?;
+    if dt.num_vertices() != vertices.len() {
+        return None;
+    }
+    // present[k]: the segment from flat vertex k to k + 1 (same line) is a Delaunay edge.
+    let mut present = vec![false; vertices.len()];
+    let mut cross = Vec::with_capacity(2 * vertices.len());
+    for e in dt.undirected_edges() {
+        let [a, b] = e.vertices();
+        let (a, b) = (a.data().id.min(b.data().id), a.data().id.max(b.data().id));
+        if vertices[a as usize].line != vertices[b as usize].line {
+            cross.push((a, b));
+        } else if b == a + 1 {
+            present[a as usize] = true;
+        }
+    }
+    for (l, line) in lines.iter().enumerate() {
+        for k in 1..line.len() {
+            if !present[offsets[l] + k - 1] && (line[k] - line[k - 1]).norm() > merge_tolerance {
+                return None;
+            }
+        }
+    }
+    cross.sort_unstable();
+    Some(cross)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -152,6 +190,45 @@ mod tests {
             assert_eq!(la.abs_diff(lb), 1);
         }
         assert!(t.cross_edges.len() >= 2 * 20);
+    }
+
+    #[test]
+    fn shortcut_equals_the_constrained_triangulation() {
+        // Lines close along, far across: the shortcut applies; it must give the same edges
+        // as the constrained bulk load.
+        let lines: Vec<Vec<Point>> = (0..5)
+            .map(|k| {
+                (0..30)
+                    .map(|i| pt(i as f64 * 0.4, k as f64 * 0.5 + 0.05 * (i as f64).sin()))
+                    .collect()
+            })
+            .collect();
+        let fast = triangulate_lines(&lines, 1e-9).unwrap();
+        let mut input = Vec::new();
+        let mut edges = Vec::new();
+        for (l, line) in lines.iter().enumerate() {
+            for (k, p) in line.iter().enumerate() {
+                input.push(Vtx {
+                    p: spade::Point2::new(p.x, p.y),
+                    id: (l * 30 + k) as u32,
+                });
+                if k + 1 < line.len() {
+                    edges.push([l * 30 + k, l * 30 + k + 1]);
+                }
+            }
+        }
+        let cdt = ConstrainedDelaunayTriangulation::<Vtx>::bulk_load_cdt(input, edges).unwrap();
+        let mut slow: Vec<(u32, u32)> = cdt
+            .undirected_edges()
+            .filter(|e| !cdt.is_constraint_edge(e.fix()))
+            .map(|e| {
+                let [a, b] = e.vertices();
+                (a.data().id.min(b.data().id), a.data().id.max(b.data().id))
+            })
+            .filter(|&(a, b)| a / 30 != b / 30)
+            .collect();
+        slow.sort_unstable();
+        assert_eq!(fast.cross_edges, slow);
     }
 
     #[test]

@@ -151,80 +151,10 @@ where
     join_lines_with(region, lines, &tri, density, params)
 }
 
-/// The constrained Delaunay triangulation of [`embroider_core::triangulate_lines`], taking a
-/// shortcut when it can: when the plain Delaunay triangulation of the vertices already holds
-/// every streamline segment (the usual case: vertices along a line are closer than the lines
-/// are apart) and merges no vertex, it is the constrained one, and it is much cheaper to
-/// build. Otherwise the constrained triangulation is built.
+/// The constrained Delaunay triangulation of the lines (core's, which takes the plain
+/// Delaunay shortcut when it applies).
 fn triangulate(lines: &[Vec<Point>], merge_tolerance: f64) -> Result<LineTriangulation, Error> {
-    use spade::{DelaunayTriangulation, HasPosition, Triangulation as _};
-
-    #[derive(Debug, Clone, Copy)]
-    struct Vtx {
-        p: spade::Point2<f64>,
-        id: u32,
-    }
-    impl HasPosition for Vtx {
-        type Scalar = f64;
-        fn position(&self) -> spade::Point2<f64> {
-            self.p
-        }
-    }
-
-    let mut vertices = Vec::new();
-    let mut offsets = Vec::with_capacity(lines.len() + 1);
-    let mut input = Vec::new();
-    let mut line_of = Vec::new();
-    for (l, line) in lines.iter().enumerate() {
-        offsets.push(vertices.len());
-        for (k, p) in line.iter().enumerate() {
-            input.push(Vtx {
-                p: spade::Point2::new(p.x, p.y),
-                id: vertices.len() as u32,
-            });
-            vertices.push(embroider_core::VertexRef {
-                line: l as u32,
-                index: k as u32,
-            });
-            line_of.push(l as u32);
-        }
-    }
-    offsets.push(vertices.len());
-    let n = vertices.len();
-    let Ok(dt) = DelaunayTriangulation::<Vtx>::bulk_load(input) else {
-        return Ok(triangulate_lines(lines, merge_tolerance)?);
-    };
-    if dt.num_vertices() != n {
-        return Ok(triangulate_lines(lines, merge_tolerance)?);
-    }
-    // present[k]: the segment from flat vertex k to k + 1 (same line) is a Delaunay edge.
-    let mut present = vec![false; n];
-    let mut cross_edges = Vec::with_capacity(2 * n);
-    for e in dt.undirected_edges() {
-        let [a, b] = e.vertices();
-        let (a, b) = (a.data().id, b.data().id);
-        let (a, b) = (a.min(b), a.max(b));
-        if line_of[a as usize] != line_of[b as usize] {
-            cross_edges.push((a, b));
-        } else if b == a + 1 {
-            present[a as usize] = true;
-        }
-    }
-    for (l, line) in lines.iter().enumerate() {
-        for k in 1..line.len() {
-            if !present[offsets[l] + k - 1] && (line[k] - line[k - 1]).norm() > merge_tolerance {
-                return Ok(triangulate_lines(lines, merge_tolerance)?);
-            }
-        }
-    }
-    cross_edges.sort_unstable();
-    Ok(LineTriangulation {
-        vertices,
-        offsets,
-        cross_edges,
-        merged: 0,
-        skipped_constraints: 0,
-    })
+    Ok(triangulate_lines(lines, merge_tolerance)?)
 }
 
 /// Like [`join_lines`], with a triangulation already computed on the same `lines` (for

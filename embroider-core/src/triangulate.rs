@@ -103,6 +103,17 @@ pub fn triangulate_lines(
             }
         }
     }
+    if let Some(cross_edges) =
+        delaunay_shortcut(&input, &vertices, &offsets, lines, merge_tolerance)
+    {
+        return Ok(LineTriangulation {
+            vertices,
+            offsets,
+            cross_edges,
+            merged: 0,
+            skipped_constraints: 0,
+        });
+    }
     let mut skipped = 0;
     let cdt = ConstrainedDelaunayTriangulation::<Vtx>::try_bulk_load_cdt(input, edges, |_| {
         skipped += 1

@@ -9,8 +9,11 @@
 //! linear light.
 
 use crate::mask::PixelMask;
+use crate::par;
 use embroider_core::{Error as CoreError, require_positive, require_range};
 use image::RgbImage;
+use std::cmp::Ordering;
+use std::ops::Range;
 
 /// Parameters of the bilateral filter. The paper gives none; the defaults are chosen on the
 /// synthetic noise tests described in `docs/color.md`.
@@ -51,43 +54,34 @@ impl BilateralParams {
 /// Pham and van Vliet, ICME 2005): `2 (2r + 1)` taps per pixel instead of `(2r + 1)^2`,
 /// with the same edge-preserving behaviour on the evaluation of `docs/color.md`.
 ///
-/// For speed the colour planes are stored separately and each pass loops over pixels for
-/// one tap offset at a time, so the compiler vectorises the loops; the range Gaussian
-/// `exp(-x)` is evaluated as `(1 - x / 256)^256` (eight squarings, within 3 % of the
-/// exponential wherever the weight exceeds 0.02, exactly 1 at `x = 0`, and 0 beyond
-/// `x = 256`). No floating-point reassociation is involved, so the output is deterministic. Rows are split
-/// over the available cores; every pixel's result depends only on the input, so the output
-/// is the same whatever the number of threads.
-pub(crate) fn filter(image: &RgbImage, mask: &PixelMask, params: &BilateralParams) -> Vec<[u8; 3]> {
+/// For speed (all of it exact, so the output is bit-identical to the per-pixel formula,
+/// which a unit test checks):
+/// * the colour planes are stored separately as `f32` and each pass loops over a row one
+///   tap offset at a time, so the compiler vectorises the loops; the range Gaussian
+///   `exp(-x)` is evaluated as `(1 - x / 256)^256` (eight squarings, within 3 % of the
+///   exponential wherever the weight exceeds 0.02, exactly 1 at `x = 0`, and 0 beyond
+///   `x = 256`);
+/// * the range weight of a pair of pixels is symmetric (the squared difference is the
+///   same either way round, exactly), so it is computed once per pair and used by both
+///   pixels: `r` range weights per pixel and pass instead of `2r + 1`; the centre tap's is
+///   exactly 1 and is not computed; the spatial weights are a table;
+/// * the two passes are fused and streamed: each row is converted to `f32` once, filtered
+///   horizontally into a ring of `2r + 1` rows, and the vertical pass reads that ring, so
+///   the working set stays in cache and no image-sized float buffer is allocated;
+/// * each row is computed only from its first to its last mask pixel, the other outputs
+///   meeting weight 0 in the next pass;
+/// * the rows are split into bands shared by at most `threads` threads; a band recomputes
+///   the `r` horizontal rows it shares with its neighbour, with the same arithmetic in the
+///   same order, and every output pixel is written by exactly one band, so the output is
+///   the same whatever the number of threads.
+pub(crate) fn filter(
+    image: &RgbImage,
+    mask: &PixelMask,
+    params: &BilateralParams,
+    threads: usize,
+) -> Vec<[u8; 3]> {
     let (w, h) = (mask.width() as usize, mask.height() as usize);
     let r = (2.0 * params.sigma_spatial).ceil() as usize;
-    let (pw, ph) = (w + 2 * r, h + 2 * r);
-    let raw = image.as_raw();
-    let iw = image.width() as usize;
-    // Padded planes: r rows and columns of padding on every side, outside the mask.
-    let mut src = [
-        vec![0.0f32; pw * ph],
-        vec![0.0f32; pw * ph],
-        vec![0.0f32; pw * ph],
-    ];
-    let mut m = vec![0.0f32; pw * ph];
-    let mut out = vec![[0u8; 3]; w * h];
-    for y in 0..h {
-        let o = 3 * ((y + mask.y0() as usize) * iw + mask.x0() as usize);
-        let row_in = &mask.inside()[y * w..(y + 1) * w];
-        let at = (y + r) * pw + r;
-        let pix = &raw[o..o + 3 * w];
-        for (x, (c, &inside)) in pix.chunks_exact(3).zip(row_in).enumerate() {
-            src[0][at + x] = f32::from(c[0]);
-            src[1][at + x] = f32::from(c[1]);
-            src[2][at + x] = f32::from(c[2]);
-            m[at + x] = f32::from(u8::from(inside));
-        }
-        // Pixels outside the mask keep their colour.
-        for (d, c) in out[y * w..(y + 1) * w].iter_mut().zip(pix.chunks_exact(3)) {
-            *d = [c[0], c[1], c[2]];
-        }
-    }
     let spatial: Vec<f32> = (0..=2 * r)
         .map(|i| {
             let d = i as f64 - r as f64;
@@ -99,47 +93,46 @@ pub(crate) fn filter(image: &RgbImage, mask: &PixelMask, params: &BilateralParam
         w,
         h,
         r,
-        m: &m,
         spatial: &spatial,
         k: (1.0 / (2.0 * s255 * s255 * 256.0)) as f32,
+        raw: image.as_raw(),
+        iw: image.width() as usize,
+        x0: mask.x0() as usize,
+        y0: mask.y0() as usize,
+        inside: mask.inside(),
     };
-    let mut mid = [
-        vec![0.0f32; pw * ph],
-        vec![0.0f32; pw * ph],
-        vec![0.0f32; pw * ph],
-    ];
-    kernel.horizontal(&src, &mut mid);
-    kernel.vertical(&mid, &mut out, mask.inside());
+    let mut out = vec![[0u8; 3]; w * h];
+    // Four bands per thread, so that the queue of `map_blocks_mut` can balance them; the
+    // output does not depend on the bands.
+    let band = h.div_ceil(4 * threads.max(1));
+    par::map_blocks_mut(&mut out, w, h, band, threads, |rows, out| {
+        kernel.band(rows.start, out);
+    });
     out
 }
 
-/// Splits `0..h` rows into one band per core.
-fn rows_per_thread(h: usize) -> usize {
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .clamp(1, h.max(1));
-    h.div_ceil(threads).max(1)
-}
-
 struct Kernel<'a> {
+    /// The mask's box.
     w: usize,
     h: usize,
+    /// Window radius.
     r: usize,
-    /// The padded mask plane: 1 inside, 0 outside; it multiplies the weights so the loops
-    /// do not branch.
-    m: &'a [f32],
     spatial: &'a [f32],
     /// `1 / (2 sigma_range^2 256)`, sigma in 8-bit codes.
     k: f32,
+    /// The image's interleaved bytes and width, and the box's corner in it.
+    raw: &'a [u8],
+    iw: usize,
+    x0: usize,
+    y0: usize,
+    /// The mask over the box.
+    inside: &'a [bool],
 }
 
-/// Lanes processed together; the per-lane arithmetic is the scalar one, so chunking does
-/// not change results.
-const LANES: usize = 8;
-
-/// One tap of a pass over a row: the three colour planes and the mask, aligned with the
-/// output row, and the spatial weight.
-type Tap<'a> = ([&'a [f32]; 3], &'a [f32], f32);
+/// One tap of a pass over a row, aligned with the output row: the three colour planes, the
+/// mask, the range weights against the centre (`None` for the centre tap itself, whose
+/// range weight is exactly 1) and the spatial weight.
+type Tap<'a> = ([&'a [f32]; 3], &'a [f32], Option<&'a [f32]>, f32);
 
 /// Where a filtered row goes.
 enum Dst<'a> {
@@ -149,76 +142,211 @@ enum Dst<'a> {
     Bytes(&'a mut [[u8; 3]], &'a [bool]),
 }
 
-impl Kernel<'_> {
-    /// Horizontal pass: padded planes to padded planes (rows r..r + h written).
-    fn horizontal(&self, src: &[Vec<f32>; 3], dst: &mut [Vec<f32>; 3]) {
-        let (w, h, r) = (self.w, self.h, self.r);
-        let pw = w + 2 * r;
-        let per = rows_per_thread(h);
-        let [d0, d1, d2] = dst;
-        let bands: Vec<(usize, [&mut [f32]; 3])> = d0[r * pw..(r + h) * pw]
-            .chunks_mut(per * pw)
-            .zip(d1[r * pw..(r + h) * pw].chunks_mut(per * pw))
-            .zip(d2[r * pw..(r + h) * pw].chunks_mut(per * pw))
-            .enumerate()
-            .map(|(i, ((a, b), c))| (i * per, [a, b, c]))
-            .collect();
-        std::thread::scope(|s| {
-            for (y0, [o0, o1, o2]) in bands {
-                s.spawn(move || {
-                    let mut taps: Vec<Tap<'_>> = Vec::with_capacity(2 * r + 1);
-                    for ly in 0..o0.len() / pw {
-                        let y = y0 + ly;
-                        let centre = (y + r) * pw + r;
-                        taps.clear();
-                        for (o, &s) in self.spatial.iter().enumerate() {
-                            let at = (y + r) * pw + o;
-                            taps.push((planes_at(src, at, w), seg(self.m, at, w), s));
-                        }
-                        let row = ly * pw + r..ly * pw + r + w;
-                        let dst =
-                            Dst::Planes([&mut o0[row.clone()], &mut o1[row.clone()], &mut o2[row]]);
-                        self.row(
-                            planes_at(src, centre, w),
-                            seg(self.m, centre, w),
-                            &taps,
-                            dst,
-                        );
-                    }
-                });
-            }
-        });
+/// One row of three colour planes and the mask (1 inside, 0 outside; it multiplies the
+/// weights so the loops do not branch).
+struct Row {
+    c: [Vec<f32>; 3],
+    m: Vec<f32>,
+}
+
+impl Row {
+    fn zeros(n: usize) -> Row {
+        Row {
+            c: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            m: vec![0.0; n],
+        }
     }
 
-    /// Vertical pass: padded planes to the final 8-bit box.
-    fn vertical(&self, src: &[Vec<f32>; 3], out: &mut [[u8; 3]], inside: &[bool]) {
+    /// The `n` colour values from `at`.
+    #[inline(always)]
+    fn colours(&self, at: usize, n: usize) -> [&[f32]; 3] {
+        [
+            &self.c[0][at..at + n],
+            &self.c[1][at..at + n],
+            &self.c[2][at..at + n],
+        ]
+    }
+}
+
+impl Kernel<'_> {
+    /// Filters the rows `y0..` of the box whose output is `out` (whole rows).
+    ///
+    /// Rows are indexed with `r` rows of padding above the box (padded row `Y` is box row
+    /// `Y - r`); padding rows are the zero row, outside the mask. The range weight of a
+    /// pair of pixels is symmetric (the squared colour difference is the same either way
+    /// round, exactly), so it is computed once per pair and used by both pixels: per pass
+    /// `r` range weights per pixel instead of `2r + 1`.
+    fn band(&self, y0: usize, out: &mut [[u8; 3]]) {
         let (w, h, r) = (self.w, self.h, self.r);
+        let y1 = y0 + out.len() / w;
+        // The input row with r columns of zero padding on each side (outside the mask),
+        // and its range weights: `hr[d - 1][j]` pairs padded columns j and j + d.
         let pw = w + 2 * r;
-        let per = rows_per_thread(h);
-        std::thread::scope(|s| {
-            for (i, band) in out.chunks_mut(per * w).enumerate() {
-                let y0 = i * per;
-                s.spawn(move || {
-                    let mut taps: Vec<Tap<'_>> = Vec::with_capacity(2 * r + 1);
-                    for (ly, row_out) in band.chunks_mut(w).enumerate() {
-                        let y = y0 + ly;
-                        let centre = (y + r) * pw + r;
-                        taps.clear();
-                        for (o, &s) in self.spatial.iter().enumerate() {
-                            let at = (y + o) * pw + r;
-                            taps.push((planes_at(src, at, w), seg(self.m, at, w), s));
-                        }
-                        let dst = Dst::Bytes(row_out, &inside[y * w..(y + 1) * w]);
-                        self.row(
-                            planes_at(src, centre, w),
-                            seg(self.m, centre, w),
-                            &taps,
-                            dst,
-                        );
+        let mut src = Row::zeros(pw);
+        let mut hr: Vec<Vec<f32>> = (1..=r).map(|d| vec![0.0; pw - d]).collect();
+        // Horizontally filtered rows: padded row Y at slot Y % (2r + 1).
+        let mut mid: Vec<Row> = (0..=2 * r).map(|_| Row::zeros(w)).collect();
+        let zero = Row::zeros(w);
+        // Vertical range weights: `vr[Y % (r + 1)][d - 1]` pairs padded rows Y and Y + d.
+        let mut vr: Vec<Vec<Vec<f32>>> = (0..=r).map(|_| vec![vec![0.0; w]; r]).collect();
+        let mut acc = Acc::default();
+        let mut next_mid = y0.max(r);
+        let mut next_vr = y0;
+        for y in y0 + r..y1 + r {
+            while next_vr <= y {
+                // The pairs of row next_vr need the rows up to next_vr + r.
+                while next_mid < (h + r).min(next_vr + r + 1) {
+                    self.horizontal(
+                        next_mid - r,
+                        &mut src,
+                        &mut hr,
+                        &mut acc,
+                        &mut mid[next_mid % (2 * r + 1)],
+                    );
+                    next_mid += 1;
+                }
+                let row_at = |yy: usize| {
+                    if yy < r || yy >= h + r {
+                        &zero
+                    } else {
+                        &mid[yy % (2 * r + 1)]
                     }
-                });
+                };
+                let a = row_at(next_vr).colours(0, w);
+                for (d, dst) in vr[next_vr % (r + 1)].iter_mut().enumerate() {
+                    self.range_row(a, row_at(next_vr + d + 1).colours(0, w), dst);
+                }
+                next_vr += 1;
             }
-        });
+            let row_at = |yy: usize| {
+                if yy < r || yy >= h + r {
+                    &zero
+                } else {
+                    &mid[yy % (2 * r + 1)]
+                }
+            };
+            let taps: Vec<Tap<'_>> = (self.spatial.iter().enumerate())
+                .map(|(o, &s)| {
+                    let row = row_at(y + o - r);
+                    let rw = match o.cmp(&r) {
+                        Ordering::Less => Some(&vr[(y - (r - o)) % (r + 1)][r - o - 1][..]),
+                        Ordering::Equal => None,
+                        Ordering::Greater => Some(&vr[y % (r + 1)][o - r - 1][..]),
+                    };
+                    (row.colours(0, w), &row.m[..], rw, s)
+                })
+                .collect();
+            let centre = row_at(y);
+            let by = y - r;
+            let row_out = &mut out[(by - y0) * w..(by - y0 + 1) * w];
+            // Pixels outside the mask keep their colour.
+            let o = 3 * ((by + self.y0) * self.iw + self.x0);
+            for (d, p) in row_out
+                .iter_mut()
+                .zip(self.raw[o..o + 3 * w].chunks_exact(3))
+            {
+                *d = [p[0], p[1], p[2]];
+            }
+            let inside = &self.inside[by * w..(by + 1) * w];
+            self.row(
+                self.span(by),
+                centre.colours(0, w),
+                &taps,
+                &mut acc,
+                Dst::Bytes(row_out, inside),
+            );
+        }
+    }
+
+    /// The horizontal pass over box row `y`, into `dst`.
+    fn horizontal(
+        &self,
+        y: usize,
+        src: &mut Row,
+        hr: &mut [Vec<f32>],
+        acc: &mut Acc,
+        dst: &mut Row,
+    ) {
+        let (w, r) = (self.w, self.r);
+        self.load(y, src);
+        let span = self.span(y);
+        // The pairs reaching the span: padded columns span.start.. up to span.end + r.
+        for (d, out) in hr.iter_mut().enumerate() {
+            let n = (span.end + r).min(out.len()).saturating_sub(span.start);
+            let a = span.start;
+            self.range_row(
+                src.colours(a, n),
+                src.colours(a + d + 1, n),
+                &mut out[a..a + n],
+            );
+        }
+        dst.m.copy_from_slice(&src.m[r..r + w]);
+        let taps: Vec<Tap<'_>> = (self.spatial.iter().enumerate())
+            .map(|(o, &s)| {
+                let rw = match o.cmp(&r) {
+                    Ordering::Less => Some(&hr[r - o - 1][o..o + w]),
+                    Ordering::Equal => None,
+                    Ordering::Greater => Some(&hr[o - r - 1][r..r + w]),
+                };
+                (src.colours(o, w), &src.m[o..o + w], rw, s)
+            })
+            .collect();
+        let [d0, d1, d2] = &mut dst.c;
+        self.row(
+            span,
+            src.colours(r, w),
+            &taps,
+            acc,
+            Dst::Planes([d0, d1, d2]),
+        );
+    }
+
+    /// Range weights of the pixel pairs `(a[i], b[i])`.
+    fn range_row(&self, a: [&[f32]; 3], b: [&[f32]; 3], out: &mut [f32]) {
+        let n = out.len();
+        let (a0, a1, a2) = (&a[0][..n], &a[1][..n], &a[2][..n]);
+        let (b0, b1, b2) = (&b[0][..n], &b[1][..n], &b[2][..n]);
+        for i in 0..n {
+            // The tap minus the centre, as in the direct formula; the sign does not
+            // change the square.
+            let d0 = b0[i] - a0[i];
+            let d1 = b1[i] - a1[i];
+            let d2 = b2[i] - a2[i];
+            out[i] = self.range(d0 * d0 + d1 * d1 + d2 * d2);
+        }
+    }
+
+    /// The columns from the first to the last mask pixel of box row `y` (empty if none).
+    fn span(&self, y: usize) -> Range<usize> {
+        let row = &self.inside[y * self.w..(y + 1) * self.w];
+        match (row.iter().position(|&b| b), row.iter().rposition(|&b| b)) {
+            (Some(a), Some(b)) => a..b + 1,
+            _ => 0..0,
+        }
+    }
+
+    /// Box row `y` into the middle of the padded row `src`.
+    fn load(&self, y: usize, src: &mut Row) {
+        let (w, r) = (self.w, self.r);
+        let o = 3 * ((y + self.y0) * self.iw + self.x0);
+        let pix = &self.raw[o..o + 3 * w];
+        let [s0, s1, s2] = &mut src.c;
+        for ((((p, a), b), c), (m, &inside)) in pix
+            .chunks_exact(3)
+            .zip(&mut s0[r..r + w])
+            .zip(&mut s1[r..r + w])
+            .zip(&mut s2[r..r + w])
+            .zip(
+                src.m[r..r + w]
+                    .iter_mut()
+                    .zip(&self.inside[y * w..(y + 1) * w]),
+            )
+        {
+            *a = f32::from(p[0]);
+            *b = f32::from(p[1]);
+            *c = f32::from(p[2]);
+            *m = f32::from(u8::from(inside));
+        }
     }
 
     /// `exp(-dd / (2 sigma^2))` as `(1 - dd k)^256`.
@@ -231,72 +359,88 @@ impl Kernel<'_> {
         t
     }
 
-    /// Filters one row: `LANES` pixels at a time with register accumulators, then the
-    /// remaining pixels one by one (with the same per-pixel arithmetic).
-    /// Chunks whose pixels all lie outside the mask are skipped: their output is never
-    /// read (the next pass gives them weight 0, and the final pass writes mask pixels only).
-    fn row(&self, c: [&[f32]; 3], centre_m: &[f32], taps: &[Tap<'_>], mut dst: Dst<'_>) {
-        let n = c[0].len();
-        let mut x = 0;
-        while x + LANES <= n {
-            if centre_m[x..x + LANES].iter().any(|&m| m != 0.0) {
-                self.chunk::<LANES>(x, c, taps, &mut dst);
-            }
-            x += LANES;
+    /// Filters one row, one tap at a time over the whole row (simple loops over slices,
+    /// which the compiler vectorises), accumulating in `acc`; every pixel still sums its
+    /// taps in the same order, so the result is that of the per-pixel formula.
+    ///
+    /// Only the columns `span` are computed (the row's mask pixels lie there): the other
+    /// outputs are never read with a nonzero weight, so they may hold any finite value.
+    fn row(
+        &self,
+        span: Range<usize>,
+        c: [&[f32]; 3],
+        taps: &[Tap<'_>],
+        acc: &mut Acc,
+        dst: Dst<'_>,
+    ) {
+        let (lo, n) = (span.start, span.len());
+        let [a0, a1, a2, ws] = &mut acc.0;
+        for a in [&mut *a0, &mut *a1, &mut *a2, &mut *ws] {
+            a.resize(n, 0.0);
         }
-        while x < n {
-            if centre_m[x] != 0.0 {
-                self.chunk::<1>(x, c, taps, &mut dst);
-            }
-            x += 1;
-        }
-    }
-
-    #[inline(always)]
-    fn chunk<const L: usize>(&self, x: usize, c: [&[f32]; 3], taps: &[Tap<'_>], dst: &mut Dst<'_>) {
-        let cc: [&[f32]; 3] = [&c[0][x..x + L], &c[1][x..x + L], &c[2][x..x + L]];
-        let mut a0 = [0.0f32; L];
-        let mut a1 = [0.0f32; L];
-        let mut a2 = [0.0f32; L];
-        let mut ws = [0.0f32; L];
-        for (v, m, s) in taps {
-            let (v0, v1, v2, m) = (
-                &v[0][x..x + L],
-                &v[1][x..x + L],
-                &v[2][x..x + L],
-                &m[x..x + L],
-            );
-            for i in 0..L {
-                let d0 = v0[i] - cc[0][i];
-                let d1 = v1[i] - cc[1][i];
-                let d2 = v2[i] - cc[2][i];
-                let wgt = s * m[i] * self.range(d0 * d0 + d1 * d1 + d2 * d2);
-                a0[i] += wgt * v0[i];
-                a1[i] += wgt * v1[i];
-                a2[i] += wgt * v2[i];
-                ws[i] += wgt;
+        let (a0, a1, a2, ws) = (&mut a0[..n], &mut a1[..n], &mut a2[..n], &mut ws[..n]);
+        for (k, &(v, m, rw, s)) in taps.iter().enumerate() {
+            let v = [
+                &v[0][span.clone()],
+                &v[1][span.clone()],
+                &v[2][span.clone()],
+            ];
+            let m = &m[span.clone()];
+            // The first tap stores instead of adding to zero (the same value: its terms
+            // are not negative, and 0 + x = x exactly).
+            let a = [&mut *a0, &mut *a1, &mut *a2, &mut *ws];
+            match (rw, k == 0) {
+                (Some(rw), true) => tap::<true, false>(s, m, &rw[span.clone()], v, a),
+                (Some(rw), false) => tap::<false, false>(s, m, &rw[span.clone()], v, a),
+                (None, true) => tap::<true, true>(s, m, m, v, a),
+                (None, false) => tap::<false, true>(s, m, m, v, a),
             }
         }
-        // Pixels without weight (outside the mask) keep their value.
-        let mut res = [[0.0f32; L]; 3];
-        for i in 0..L {
-            let inv = if ws[i] > 0.0 { 1.0 / ws[i] } else { 0.0 };
-            let keep = ws[i] <= 0.0;
-            res[0][i] = if keep { cc[0][i] } else { a0[i] * inv };
-            res[1][i] = if keep { cc[1][i] } else { a1[i] * inv };
-            res[2][i] = if keep { cc[2][i] } else { a2[i] * inv };
-        }
+        // Pixels without weight keep their value, and so do those whose weight is below
+        // the smallest normal float, where 1 / ws would overflow: their output must stay
+        // finite, as it meets weight 0 in the next pass, and 0 x inf is NaN. Only pixels
+        // outside the mask can have such weights (a mask pixel's own tap weighs 1).
+        let (c0, c1, c2) = (&c[0][lo..lo + n], &c[1][lo..lo + n], &c[2][lo..lo + n]);
         match dst {
             Dst::Planes([o0, o1, o2]) => {
-                o0[x..x + L].copy_from_slice(&res[0]);
-                o1[x..x + L].copy_from_slice(&res[1]);
-                o2[x..x + L].copy_from_slice(&res[2]);
+                let (o0, o1, o2) = (
+                    &mut o0[lo..lo + n],
+                    &mut o1[lo..lo + n],
+                    &mut o2[lo..lo + n],
+                );
+                for i in 0..n {
+                    let inv = if ws[i] >= f32::MIN_POSITIVE {
+                        1.0 / ws[i]
+                    } else {
+                        0.0
+                    };
+                    let keep = ws[i] < f32::MIN_POSITIVE;
+                    o0[i] = if keep { c0[i] } else { a0[i] * inv };
+                    o1[i] = if keep { c1[i] } else { a1[i] * inv };
+                    o2[i] = if keep { c2[i] } else { a2[i] * inv };
+                }
             }
             Dst::Bytes(out, inside) => {
-                for i in 0..L {
-                    if inside[x + i] {
+                let (out, inside) = (&mut out[lo..lo + n], &inside[lo..lo + n]);
+                for i in 0..n {
+                    if inside[i] {
+                        let inv = if ws[i] >= f32::MIN_POSITIVE {
+                            1.0 / ws[i]
+                        } else {
+                            0.0
+                        };
+                        let keep = ws[i] < f32::MIN_POSITIVE;
+                        let res = [
+                            if keep { c0[i] } else { a0[i] * inv },
+                            if keep { c1[i] } else { a1[i] * inv },
+                            if keep { c2[i] } else { a2[i] * inv },
+                        ];
                         // Values lie in [0, 255]: adding 0.5 and truncating rounds.
-                        out[x + i] = [0, 1, 2].map(|ch| (res[ch][i] + 0.5) as u8);
+                        out[i] = [
+                            (res[0] + 0.5) as u8,
+                            (res[1] + 0.5) as u8,
+                            (res[2] + 0.5) as u8,
+                        ];
                     }
                 }
             }
@@ -304,22 +448,174 @@ impl Kernel<'_> {
     }
 }
 
-/// The three planes' `n` values from `at`.
+/// Adds one tap to the accumulators `a` (three colour sums and the weight sum), or stores
+/// it when `FIRST`. The weight is `s m rw`, or `s m` for the `CENTRE` tap, whose range
+/// weight is exp(0) = 1 exactly.
 #[inline(always)]
-fn planes_at(p: &[Vec<f32>; 3], at: usize, n: usize) -> [&[f32]; 3] {
-    [seg(&p[0], at, n), seg(&p[1], at, n), seg(&p[2], at, n)]
+fn tap<const FIRST: bool, const CENTRE: bool>(
+    s: f32,
+    m: &[f32],
+    rw: &[f32],
+    v: [&[f32]; 3],
+    a: [&mut [f32]; 4],
+) {
+    let n = m.len();
+    let (rw, v0, v1, v2) = (&rw[..n], &v[0][..n], &v[1][..n], &v[2][..n]);
+    let [a0, a1, a2, ws] = a;
+    let (a0, a1, a2, ws) = (&mut a0[..n], &mut a1[..n], &mut a2[..n], &mut ws[..n]);
+    for i in 0..n {
+        let wgt = if CENTRE { s * m[i] } else { s * m[i] * rw[i] };
+        if FIRST {
+            a0[i] = wgt * v0[i];
+            a1[i] = wgt * v1[i];
+            a2[i] = wgt * v2[i];
+            ws[i] = wgt;
+        } else {
+            a0[i] += wgt * v0[i];
+            a1[i] += wgt * v1[i];
+            a2[i] += wgt * v2[i];
+            ws[i] += wgt;
+        }
+    }
 }
 
-/// `n` values of `p` from `at`.
-#[inline(always)]
-fn seg(p: &[f32], at: usize, n: usize) -> &[f32] {
-    &p[at..at + n]
-}
+/// Per-row accumulators of the three colour sums and the weight sum.
+#[derive(Default)]
+struct Acc([Vec<f32>; 4]);
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use embroider_core::{Region, pt};
+
+    /// A seeded random image and a star-shaped region (concave, several spans per row)
+    /// that leaves the image on the left.
+    fn random_case(w: u32, h: u32, seed: u32) -> (RgbImage, PixelMask) {
+        let mut state = seed;
+        let img = RgbImage::from_fn(w, h, |_, _| {
+            image::Rgb([0, 1, 2].map(|_| {
+                state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                (state >> 24) as u8
+            }))
+        });
+        let (cx, cy) = (f64::from(w) * 0.3, f64::from(h) * 0.5);
+        let star: Vec<_> = (0..14)
+            .map(|k| {
+                let a = f64::from(k) * std::f64::consts::TAU / 14.0;
+                let rad = if k % 2 == 0 { 0.6 } else { 0.25 } * f64::from(w.min(h));
+                pt(cx + rad * a.cos(), cy + rad * a.sin())
+            })
+            .collect();
+        let region = Region::new(star).unwrap();
+        (img, PixelMask::rasterize(&region, w, h).unwrap())
+    }
+
+    /// The filter as the formula reads, one pixel at a time on zero-padded planes: every
+    /// tap computes its own range weight.
+    fn reference(image: &RgbImage, mask: &PixelMask, params: &BilateralParams) -> Vec<[u8; 3]> {
+        let (w, h) = (mask.width() as usize, mask.height() as usize);
+        let r = (2.0 * params.sigma_spatial).ceil() as usize;
+        let (pw, ph) = (w + 2 * r, h + 2 * r);
+        let s255 = params.sigma_range * 255.0;
+        let k = (1.0 / (2.0 * s255 * s255 * 256.0)) as f32;
+        let range = |dd: f32| {
+            let mut t = (1.0 - dd * k).max(0.0);
+            for _ in 0..8 {
+                t *= t;
+            }
+            t
+        };
+        let spatial: Vec<f32> = (0..=2 * r)
+            .map(|i| {
+                let d = i as f64 - r as f64;
+                (-(d * d) / (2.0 * params.sigma_spatial * params.sigma_spatial)).exp() as f32
+            })
+            .collect();
+        let mut src = vec![[0.0f32; 3]; pw * ph];
+        let mut m = vec![0.0f32; pw * ph];
+        let mut out = vec![[0u8; 3]; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let p = image
+                    .get_pixel(mask.x0() + x as u32, mask.y0() + y as u32)
+                    .0;
+                src[(y + r) * pw + x + r] = p.map(f32::from);
+                m[(y + r) * pw + x + r] = f32::from(u8::from(mask.inside()[y * w + x]));
+                out[y * w + x] = p;
+            }
+        }
+        let pass = |src: &[[f32; 3]], step: usize, at: usize| -> [f32; 3] {
+            let cc = src[at];
+            let (mut a, mut ws) = ([0.0f32; 3], 0.0f32);
+            for (o, &s) in spatial.iter().enumerate() {
+                let t = at + o * step - r * step;
+                let v = src[t];
+                let d = [v[0] - cc[0], v[1] - cc[1], v[2] - cc[2]];
+                let wgt = s * m[t] * range(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+                for ch in 0..3 {
+                    a[ch] += wgt * v[ch];
+                }
+                ws += wgt;
+            }
+            if ws >= f32::MIN_POSITIVE {
+                let inv = 1.0 / ws;
+                a.map(|v| v * inv)
+            } else {
+                cc
+            }
+        };
+        let mut mid = vec![[0.0f32; 3]; pw * ph];
+        for y in r..r + h {
+            for x in r..r + w {
+                mid[y * pw + x] = pass(&src, 1, y * pw + x);
+            }
+        }
+        for y in 0..h {
+            for x in 0..w {
+                if mask.inside()[y * w + x] {
+                    let c = pass(&mid, pw, (y + r) * pw + x + r);
+                    out[y * w + x] = c.map(|v| (v + 0.5) as u8);
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn matches_the_direct_formula_whatever_the_threads() {
+        let (img, mask) = random_case(97, 61, 7);
+        for params in [
+            BilateralParams::default(),
+            BilateralParams {
+                sigma_spatial: 0.4,
+                sigma_range: 0.5,
+            },
+            BilateralParams {
+                sigma_spatial: 3.3,
+                sigma_range: 0.05,
+            },
+        ] {
+            let want = reference(&img, &mask, &params);
+            // One thread, as many as there are rows, more than that, and a few between.
+            for threads in [1, 2, 3, 7, 61, 100] {
+                let got = filter(&img, &mask, &params, threads);
+                assert!(got == want, "{params:?} on {threads} threads");
+            }
+        }
+    }
+
+    #[test]
+    fn parallel_output_is_bit_identical_to_one_thread() {
+        let (img, mask) = random_case(400, 300, 11);
+        let params = BilateralParams::default();
+        let one = filter(&img, &mask, &params, 1);
+        for threads in [2, 3, 4, 16] {
+            assert!(
+                filter(&img, &mask, &params, threads) == one,
+                "{threads} threads"
+            );
+        }
+    }
 
     #[test]
     fn keeps_edges_and_smooths_noise() {
@@ -343,7 +639,7 @@ mod tests {
         ])
         .unwrap();
         let mask = PixelMask::rasterize(&region, w, h).unwrap();
-        let out = filter(&img, &mask, &BilateralParams::default());
+        let out = filter(&img, &mask, &BilateralParams::default(), 1);
         let spread = |lo: usize, hi: usize, v: &dyn Fn(usize) -> f64| {
             let vals: Vec<f64> = (0..h as usize)
                 .flat_map(|y| (lo..hi).map(move |x| y * w as usize + x))

@@ -33,6 +33,7 @@ mod imageio;
 mod mask;
 mod matching;
 mod palettes;
+mod par;
 mod pca;
 mod threads;
 

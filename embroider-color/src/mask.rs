@@ -164,43 +164,51 @@ impl PixelMask {
         let right_open = self.x0 + self.width == self.image_width;
         let bottom_open = self.y0 + self.height == self.image_height;
         let mut cur = vec![false; pw * ph];
-        for y in 0..ph {
-            for x in 0..pw {
-                let beyond = (x == 0 && left_open)
-                    || (x == pw - 1 && right_open)
-                    || (y == 0 && top_open)
-                    || (y == ph - 1 && bottom_open);
-                cur[y * pw + x] = if x == 0 || y == 0 || x == pw - 1 || y == ph - 1 {
-                    beyond
-                } else {
-                    self.inside[(y - 1) * w + (x - 1)]
-                };
-            }
+        for (x, c) in cur[..pw].iter_mut().enumerate() {
+            *c = top_open || (x == 0 && left_open) || (x == pw - 1 && right_open);
+        }
+        for (x, c) in cur[(ph - 1) * pw..].iter_mut().enumerate() {
+            *c = bottom_open || (x == 0 && left_open) || (x == pw - 1 && right_open);
+        }
+        for (row, src) in cur[pw..(ph - 1) * pw]
+            .chunks_exact_mut(pw)
+            .zip(self.inside.chunks_exact(w))
+        {
+            row[0] = left_open;
+            row[1..=w].copy_from_slice(src);
+            row[pw - 1] = right_open;
         }
         let mut horiz = vec![false; pw * ph];
         for _ in 0..steps {
             // A 3 x 3 minimum as two 3-tap passes; the padding ring itself stays fixed.
-            for y in 0..ph {
-                let row = &cur[y * pw..(y + 1) * pw];
-                let out = &mut horiz[y * pw..(y + 1) * pw];
+            for (row, out) in cur.chunks_exact(pw).zip(horiz.chunks_exact_mut(pw)) {
                 out[0] = row[0];
                 out[pw - 1] = row[pw - 1];
-                for x in 1..pw - 1 {
-                    out[x] = row[x - 1] & row[x] & row[x + 1];
+                for (o, ((a, b), c)) in out[1..pw - 1]
+                    .iter_mut()
+                    .zip(row.iter().zip(&row[1..]).zip(&row[2..]))
+                {
+                    *o = *a & *b & *c;
                 }
             }
             for y in 1..ph - 1 {
-                for x in 1..pw - 1 {
-                    let k = y * pw + x;
-                    cur[k] = horiz[k - pw] & horiz[k] & horiz[k + pw];
+                let (above, here, below) = (
+                    &horiz[(y - 1) * pw..y * pw],
+                    &horiz[y * pw..(y + 1) * pw],
+                    &horiz[(y + 1) * pw..(y + 2) * pw],
+                );
+                let out = &mut cur[y * pw + 1..(y + 1) * pw - 1];
+                for (o, ((a, b), c)) in out
+                    .iter_mut()
+                    .zip(above[1..].iter().zip(&here[1..]).zip(&below[1..]))
+                {
+                    *o = *a & *b & *c;
                 }
             }
         }
         let mut inside = vec![false; w * h];
-        for y in 0..h {
-            for x in 0..w {
-                inside[y * w + x] = cur[(y + 1) * pw + x + 1];
-            }
+        for (dst, row) in inside.chunks_exact_mut(w).zip(cur[pw..].chunks_exact(pw)) {
+            dst.copy_from_slice(&row[1..=w]);
         }
         PixelMask {
             x0: self.x0,

@@ -21,6 +21,7 @@ use crate::bilateral::{self, BilateralParams};
 use crate::color::{Color, delta_e2000, srgb_to_linear_lut};
 use crate::error::Error;
 use crate::mask::PixelMask;
+use crate::par::{self, BLOCK_ROWS};
 use embroider_core::{GridSpec, Region, ScalarGrid, pt, require_positive, require_range};
 use image::RgbImage;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
@@ -177,6 +178,19 @@ pub fn extract_tone_masked(
     mask: &PixelMask,
     params: &ToneParams,
 ) -> Result<RegionTone, Error> {
+    let threads = par::threads_for(mask.width() as usize * mask.height() as usize);
+    extract_with_threads(image, mask, params, threads)
+}
+
+/// [`extract_tone_masked`] on at most `threads` threads. The result does not depend on
+/// `threads`: sums run over fixed blocks of rows in row order ([`par`]), and counts and
+/// extremes merge exactly.
+fn extract_with_threads(
+    image: &RgbImage,
+    mask: &PixelMask,
+    params: &ToneParams,
+    threads: usize,
+) -> Result<RegionTone, Error> {
     params.validate()?;
     if mask.image_size() != (image.width(), image.height()) {
         return Err(Error::MaskMismatch {
@@ -189,7 +203,7 @@ pub fn extract_tone_masked(
 
     // The region's box, denoised or not.
     let rgb: Vec<[u8; 3]> = match &params.bilateral {
-        Some(b) => bilateral::filter(image, mask, b),
+        Some(b) => bilateral::filter(image, mask, b, threads),
         None => {
             let raw = image.as_raw();
             let iw = image.width() as usize;
@@ -244,21 +258,31 @@ pub fn extract_tone_masked(
         }
     }
     let mut m = [0.0f64; 9];
-    for (c, _) in rgb.iter().zip(sample).filter(|(_, s)| **s) {
-        let (x, y, z) = (
-            shifted[0][usize::from(c[0])],
-            shifted[1][usize::from(c[1])],
-            shifted[2][usize::from(c[2])],
-        );
-        m[0] += x;
-        m[1] += y;
-        m[2] += z;
-        m[3] += x * x;
-        m[4] += x * y;
-        m[5] += x * z;
-        m[6] += y * y;
-        m[7] += y * z;
-        m[8] += z * z;
+    let parts = par::map_blocks(h, BLOCK_ROWS, threads, |rows| {
+        let mut m = [0.0f64; 9];
+        let at = rows.start * w..rows.end * w;
+        for (c, _) in rgb[at.clone()].iter().zip(&sample[at]).filter(|(_, s)| **s) {
+            let (x, y, z) = (
+                shifted[0][usize::from(c[0])],
+                shifted[1][usize::from(c[1])],
+                shifted[2][usize::from(c[2])],
+            );
+            m[0] += x;
+            m[1] += y;
+            m[2] += z;
+            m[3] += x * x;
+            m[4] += x * y;
+            m[5] += x * z;
+            m[6] += y * y;
+            m[7] += y * z;
+            m[8] += z * z;
+        }
+        m
+    });
+    for part in &parts {
+        for (a, b) in m.iter_mut().zip(part) {
+            *a += b;
+        }
     }
     let n = sample_pixels as f64;
     let mean_d = Vector3::new(m[0], m[1], m[2]) / n;
@@ -319,9 +343,21 @@ pub fn extract_tone_masked(
         0.0
     };
     let bin_of = |p: f64| (((p - lo_b) * scale) as usize).min(BINS - 1);
+    // Counts and extremes merge exactly, so these blocks may depend on the number of
+    // threads: four per thread, few histograms but enough blocks to share.
+    let band = h.div_ceil(4 * threads.max(1));
     let mut hist = vec![0u32; BINS];
-    for (c, _) in rgb.iter().zip(sample).filter(|(_, s)| **s) {
-        hist[bin_of(project(c))] += 1;
+    for part in par::map_blocks(h, band, threads, |rows| {
+        let mut hist = vec![0u32; BINS];
+        let at = rows.start * w..rows.end * w;
+        for (c, _) in rgb[at.clone()].iter().zip(&sample[at]).filter(|(_, s)| **s) {
+            hist[bin_of(project(c))] += 1;
+        }
+        hist
+    }) {
+        for (a, b) in hist.iter_mut().zip(part) {
+            *a += b;
+        }
     }
     let quantile_bin = |rank: usize| {
         let mut acc = 0usize;
@@ -349,14 +385,23 @@ pub fn extract_tone_masked(
         q_hi + params.outlier_margin * width,
     );
     let (mut p_lo, mut p_hi, mut outliers) = (f64::INFINITY, f64::NEG_INFINITY, 0usize);
-    for (c, _) in rgb.iter().zip(sample).filter(|(_, s)| **s) {
-        let p = project(c);
-        if p < f_lo || p > f_hi {
-            outliers += 1;
-        } else {
-            p_lo = p_lo.min(p);
-            p_hi = p_hi.max(p);
+    for (lo, hi, out) in par::map_blocks(h, band, threads, |rows| {
+        let (mut lo, mut hi, mut out) = (f64::INFINITY, f64::NEG_INFINITY, 0usize);
+        let at = rows.start * w..rows.end * w;
+        for (c, _) in rgb[at.clone()].iter().zip(&sample[at]).filter(|(_, s)| **s) {
+            let p = project(c);
+            if p < f_lo || p > f_hi {
+                out += 1;
+            } else {
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
         }
+        (lo, hi, out)
+    }) {
+        p_lo = p_lo.min(lo);
+        p_hi = p_hi.max(hi);
+        outliers += out;
     }
     if p_lo > p_hi {
         (p_lo, p_hi) = (0.0, 0.0);
@@ -382,55 +427,55 @@ pub fn extract_tone_masked(
     // The tone grid: the box plus 2 nodes on every side.
     let gw = w + 4;
     let gh = h + 4;
-    let mut values = vec![f64::NAN; gw * gh];
     let flat = end_delta_e < params.flat_delta_e || p_hi <= p_lo;
-    let (c1, c2, foreground_share) = if flat {
-        for y in 0..h {
-            let row = &mask.inside()[y * w..(y + 1) * w];
-            let out = &mut values[(y + 2) * gw + 2..(y + 2) * gw + 2 + w];
-            for (o, &inside) in out.iter_mut().zip(row) {
-                if inside {
-                    *o = 0.0;
-                }
-            }
-        }
-        (mean_color, None, 0.0)
+    // t = (p - p_lo) / (p_hi - p_lo): exactly 0 at the pixels that define p_lo.
+    let inv = 1.0 / (p_hi - p_lo);
+    let (c1, c2, foreground_share, flip) = if flat {
+        (mean_color, None, 0.0, false)
     } else {
-        // t = (p - p_lo) / (p_hi - p_lo): exactly 0 at the pixels that define p_lo.
-        let inv = 1.0 / (p_hi - p_lo);
-        let mut sum_t = 0.0;
-        for y in 0..h {
-            let row = &mask.inside()[y * w..(y + 1) * w];
-            let cols = &rgb[y * w..(y + 1) * w];
-            let out = &mut values[(y + 2) * gw + 2..(y + 2) * gw + 2 + w];
-            for ((o, &inside), c) in out.iter_mut().zip(row).zip(cols) {
-                if inside {
-                    let t = ((project(c) - p_lo) * inv).clamp(0.0, 1.0);
-                    sum_t += t;
-                    *o = t;
-                }
-            }
-        }
-        let share = sum_t / pixels as f64;
+        let inside = mask.inside();
+        let parts = par::map_blocks(h, BLOCK_ROWS, threads, |rows| {
+            let at = rows.start * w..rows.end * w;
+            rgb[at.clone()]
+                .iter()
+                .zip(&inside[at])
+                .filter(|(_, s)| **s)
+                .map(|(c, _)| ((project(c) - p_lo) * inv).clamp(0.0, 1.0))
+                .sum::<f64>()
+        });
+        let share = parts.iter().sum::<f64>() / pixels as f64;
         if share > 0.5 {
             // The far end dominates: it becomes the background s1 and t flips, computed
             // from that end so that its pixels get exactly 0.
-            for y in 0..h {
-                let row = &mask.inside()[y * w..(y + 1) * w];
-                let cols = &rgb[y * w..(y + 1) * w];
-                let out = &mut values[(y + 2) * gw + 2..(y + 2) * gw + 2 + w];
-                for ((o, &inside), c) in out.iter_mut().zip(row).zip(cols) {
-                    if inside {
-                        *o = ((p_hi - project(c)) * inv).clamp(0.0, 1.0);
-                    }
-                }
-            }
-            (e_hi, Some(e_lo), 1.0 - share)
+            (e_hi, Some(e_lo), 1.0 - share, true)
         } else {
-            (e_lo, Some(e_hi), share)
+            (e_lo, Some(e_hi), share, false)
         }
     };
-    fill_ring(&mut values, mask.inside(), w, h);
+    let tone_of = |c: &[u8; 3]| {
+        if flat {
+            0.0
+        } else if flip {
+            ((p_hi - project(c)) * inv).clamp(0.0, 1.0)
+        } else {
+            ((project(c) - p_lo) * inv).clamp(0.0, 1.0)
+        }
+    };
+    // Every node is written here, so the grid starts as zeros (untouched pages, filled by
+    // the threads that write them).
+    let mut values = vec![0.0f64; gw * gh];
+    // The mask padded by 2 on every side, in grid layout.
+    let mut pad = vec![false; gw * gh];
+    for (y, row) in mask.inside().chunks_exact(w).enumerate() {
+        pad[(y + 2) * gw + 2..(y + 2) * gw + 2 + w].copy_from_slice(row);
+    }
+    par::map_blocks_mut(&mut values, gw, gh, BLOCK_ROWS, threads, |rows, g| {
+        for (gy, g) in rows.zip(g.chunks_exact_mut(gw)) {
+            tone_row(g, gy, &pad, gw, |gx, gy| {
+                tone_of(&rgb[(gy - 2) * w + gx - 2])
+            });
+        }
+    });
     let spec = GridSpec {
         origin: pt(f64::from(mask.x0()) - 1.5, f64::from(mask.y0()) - 1.5),
         spacing: 1.0,
@@ -454,41 +499,52 @@ pub fn extract_tone_masked(
     })
 }
 
-/// Gives every grid node outside the mask that has an 8-neighbour in the mask the mean of
-/// those neighbours (one ring; the grid's 2-node margin keeps the ring inside the grid).
-/// Only mask nodes are read, so no copy of the grid is needed.
-fn fill_ring(values: &mut [f64], inside: &[bool], w: usize, h: usize) {
-    let gw = w + 4;
-    // The mask padded by 2 on every side, in grid layout.
-    let mut pad = vec![false; gw * (h + 4)];
-    for y in 0..h {
-        pad[(y + 2) * gw + 2..(y + 2) * gw + 2 + w].copy_from_slice(&inside[y * w..(y + 1) * w]);
+/// Grid row `gy` of the tone (node `(gx, gy)` is box pixel `(gx - 2, gy - 2)`; `pad` is
+/// the mask in grid layout, false on the 2-node margin): mask nodes hold `t` of their
+/// pixel (`tone(gx, gy)`), the ring of nodes just outside the mask the mean of their
+/// 8-neighbours in the mask (so bilinear lookups reach the outline), every other node NaN.
+/// The neighbours are summed in a fixed order, so every node is a function of the input
+/// alone.
+fn tone_row(g: &mut [f64], gy: usize, pad: &[bool], gw: usize, tone: impl Fn(usize, usize) -> f64) {
+    let gh = pad.len() / gw;
+    // The outermost rows and columns have no mask neighbour (the margin is 2 nodes wide).
+    if gy == 0 || gy + 1 >= gh {
+        g.fill(f64::NAN);
+        return;
     }
-    for gy in 1..h + 3 {
-        for gx in 1..w + 3 {
-            let k = gy * gw + gx;
-            if pad[k] {
-                continue;
-            }
+    let (up, row, down) = (
+        &pad[(gy - 1) * gw..gy * gw],
+        &pad[gy * gw..(gy + 1) * gw],
+        &pad[(gy + 1) * gw..(gy + 2) * gw],
+    );
+    for (gx, o) in g.iter_mut().enumerate() {
+        if row[gx] {
+            *o = tone(gx, gy);
+            continue;
+        }
+        *o = f64::NAN;
+        if gx == 0 || gx + 1 >= gw {
+            continue;
+        }
+        let near = [
+            (up[gx - 1], gx - 1, gy - 1),
+            (up[gx], gx, gy - 1),
+            (up[gx + 1], gx + 1, gy - 1),
+            (row[gx - 1], gx - 1, gy),
+            (row[gx + 1], gx + 1, gy),
+            (down[gx - 1], gx - 1, gy + 1),
+            (down[gx], gx, gy + 1),
+            (down[gx + 1], gx + 1, gy + 1),
+        ];
+        if near.iter().any(|n| n.0) {
             let (mut s, mut c) = (0.0, 0u32);
-            for nk in [
-                k - gw - 1,
-                k - gw,
-                k - gw + 1,
-                k - 1,
-                k + 1,
-                k + gw - 1,
-                k + gw,
-                k + gw + 1,
-            ] {
-                if pad[nk] {
-                    s += values[nk];
+            for &(inside, nx, ny) in &near {
+                if inside {
+                    s += tone(nx, ny);
                     c += 1;
                 }
             }
-            if c > 0 {
-                values[k] = s / f64::from(c);
-            }
+            *o = s / f64::from(c);
         }
     }
 }
@@ -583,6 +639,53 @@ mod tests {
         for c in [t.s1, t.s2.unwrap()] {
             assert!(c.linear.iter().all(|v| (0.0..=1.0).contains(v)));
         }
+    }
+
+    #[test]
+    fn result_does_not_depend_on_the_thread_count() {
+        // A noisy blend between two colours dominated once by each end, so that one of the
+        // two takes the flipped branch (with the same axis, the other end becomes s1), over
+        // a disc so that the grid has a ring and NaN corners; 150 rows make several blocks.
+        let mut backgrounds = Vec::new();
+        for skew in [false, true] {
+            let mut state = 3u32;
+            let img = RgbImage::from_fn(170, 150, |x, _| {
+                state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                let noise = (state >> 28) as u8;
+                let u = f64::from(x) / 170.0;
+                let t = if skew {
+                    1.0 - (1.0 - u).powi(3)
+                } else {
+                    u.powi(3)
+                };
+                let t = (t * 255.0) as u8;
+                Rgb([255 - t / 2 - noise, 200 - t / 3, 40 + t / 2 + noise])
+            });
+            let disc: Vec<_> = (0..64)
+                .map(|k| {
+                    let a = f64::from(k) * std::f64::consts::TAU / 64.0;
+                    pt(85.0 + 80.0 * a.cos(), 75.0 + 70.0 * a.sin())
+                })
+                .collect();
+            let mask = PixelMask::rasterize(&Region::new(disc).unwrap(), 170, 150).unwrap();
+            let params = ToneParams::default();
+            let one = extract_with_threads(&img, &mask, &params, 1).unwrap();
+            assert!(!one.is_flat());
+            assert!(one.tone.sample(pt(10.0, 75.0)).is_some());
+            assert!(one.tone.values[0].is_nan());
+            backgrounds.push(one.s1.srgb8());
+            let bits = |t: &RegionTone| -> Vec<u64> {
+                t.tone.values.iter().map(|v| v.to_bits()).collect()
+            };
+            for threads in [2, 3, 5, 16] {
+                let many = extract_with_threads(&img, &mask, &params, threads).unwrap();
+                assert_eq!(bits(&many), bits(&one), "{threads} threads");
+                assert_eq!(format!("{many:?}"), format!("{one:?}"), "{threads} threads");
+            }
+        }
+        // The two backgrounds are the two opposite ends.
+        let (a, b) = (backgrounds[0], backgrounds[1]);
+        assert!(a[0].abs_diff(b[0]) > 80, "{a:?} {b:?}");
     }
 
     #[test]

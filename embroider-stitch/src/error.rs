@@ -133,4 +133,27 @@ pub enum Error {
         /// Its y coordinate in mm.
         y: f64,
     },
+    /// A Labelme document could not be read or turned into a design (the message names the
+    /// file and the shape).
+    #[error(transparent)]
+    Fields(#[from] embroider_fields::Error),
+    /// The design as a whole could not be converted: invalid parameters, an undecodable
+    /// image, a thread budget that cannot be met.
+    #[error("{source_name}: {reason}")]
+    Input {
+        /// The document.
+        source_name: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// One region could not be converted.
+    #[error("{source_name}: {label}: {reason}")]
+    Region {
+        /// The document.
+        source_name: String,
+        /// The region's label (`region-N`).
+        label: String,
+        /// The stage and what went wrong in it.
+        reason: String,
+    },
 }

@@ -1,12 +1,13 @@
 //! From streamlines to machine files (paper section 3.5 and after).
 //!
-//! So far: joining a layer's streamlines into one continuous path ([`join_lines`], paper
+//! Joining a layer's streamlines into one continuous path ([`join_lines`], paper
 //! section 3.5), planning needle points along it ([`plan_stitches`], with lock stitches) and
 //! appending layers to a design ([`add_layer`]); the [`Design`] model (threads, colour
 //! blocks and stitch records in design millimetres, y down) and the machine formats that
 //! read and write it: Tajima DST, Melco EXP, Brother PES (version 1 with its PEC block) and
-//! Janome JEF; SVG and PNG previews ([`render_svg`], [`render_png`]). Quality metrics and
-//! the whole-design pipeline come later.
+//! Janome JEF; SVG and PNG previews ([`render_svg`], [`render_png`]). The
+//! whole-design pipeline ([`convert`]) ties them together and measures the result in a
+//! quality [`Report`].
 //!
 //! ```
 //! use embroider_stitch::{Design, Format};
@@ -31,6 +32,8 @@ mod design;
 mod error;
 mod formats;
 mod join;
+mod metrics;
+mod pipeline;
 mod plan;
 mod preview;
 
@@ -44,6 +47,14 @@ pub use formats::{
 };
 pub use join::{
     JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, admissible, join_lines, join_lines_with,
+};
+pub use metrics::{
+    CountsReport, HISTOGRAM_BIN_MM, HISTOGRAM_BINS, LONG_STITCH_MM, LayerReport, LayerTimings,
+    RegionReport, Report, SHORT_STITCH_MM, Stats, StitchHistogram, ThreadReport, Timings,
+    density_error, direction_error,
+};
+pub use pipeline::{
+    Palette, PipelineOutput, PipelineParams, Progress, SewingOrder, convert, demo_document,
 };
 pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
 pub use preview::{MAX_PREVIEW_PIXELS, PreviewParams, render_png, render_svg, write_png};

@@ -1,0 +1,454 @@
+//! The subcommands.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use embroider_color::{BUILTIN_CATALOGUES, Catalogue};
+use embroider_fields::{DesignOptions, LabelmeDocument};
+use embroider_stitch::{
+    Design, Format, PipelineOutput, PipelineParams, PreviewParams, Progress, StitchHistogram,
+    convert, demo_document, render_svg, write_png,
+};
+use serde_json::json;
+
+use crate::args::{Cli, Command, ConvertArgs, DemoArgs, InspectArgs, PalettesArgs, usage};
+use crate::output::{Outputs, check_folder};
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Convert(a) => run_convert(&a),
+        Command::Demo(a) => run_demo(&a),
+        Command::Inspect(a) => run_inspect(&a),
+        Command::Palettes(a) => run_palettes(&a),
+    }
+}
+
+/// What to write besides the machine files.
+struct Extras<'a> {
+    preview: Option<&'a Path>,
+    svg: Option<&'a Path>,
+    report: Option<&'a Path>,
+}
+
+fn output_format(path: &Path) -> anyhow::Result<Format> {
+    Format::from_path(path).ok_or_else(|| {
+        usage(format!(
+            "{}: unknown output format (use .dst, .exp, .pes or .jef)",
+            path.display()
+        ))
+    })
+}
+
+fn require_extension(path: &Path, ext: &str, option: &str) -> anyhow::Result<()> {
+    let ok = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext));
+    if ok {
+        Ok(())
+    } else {
+        Err(usage(format!(
+            "{}: {option} needs a .{ext} file",
+            path.display()
+        )))
+    }
+}
+
+fn run_convert(a: &ConvertArgs) -> anyhow::Result<()> {
+    // Usage errors first, then missing folders, then the work: nothing is written unless
+    // everything succeeds.
+    let formats = a
+        .outputs
+        .iter()
+        .map(|p| output_format(p).map(|f| (p.clone(), f)))
+        .collect::<anyhow::Result<Vec<(PathBuf, Format)>>>()?;
+    if let Some(p) = &a.preview {
+        require_extension(p, "png", "--preview")?;
+    }
+    if let Some(p) = &a.svg {
+        require_extension(p, "svg", "--svg")?;
+    }
+    if let Some(p) = &a.report {
+        require_extension(p, "json", "--report")?;
+    }
+    let params = a.params()?;
+    let extras = Extras {
+        preview: a.preview.as_deref(),
+        svg: a.svg.as_deref(),
+        report: a.report.as_deref(),
+    };
+    for p in formats
+        .iter()
+        .map(|(p, _)| p.as_path())
+        .chain(extras.preview)
+        .chain(extras.svg)
+        .chain(extras.report)
+    {
+        check_folder(p)?;
+    }
+    let doc = LabelmeDocument::from_path(&a.design)?;
+    let out = run_pipeline(&doc, &params, a.quiet)?;
+    write_all(&out, &formats, &extras)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&out.report)?);
+    } else if !a.quiet {
+        summary(&out, &formats, &extras);
+    }
+    Ok(())
+}
+
+fn run_pipeline(
+    doc: &LabelmeDocument,
+    params: &PipelineParams,
+    quiet: bool,
+) -> anyhow::Result<PipelineOutput> {
+    let draw = !quiet && std::io::stderr().is_terminal();
+    let mut progress = |p: Progress| {
+        if !draw {
+            return;
+        }
+        let mut err = std::io::stderr().lock();
+        // Progress is cosmetic: a failed write to the terminal is not an error.
+        let _ = match p {
+            Progress::Started { regions } => write!(err, "\rconverting {regions} regions"),
+            Progress::RegionDone {
+                number,
+                done,
+                total,
+            } => write!(err, "\r\x1b[2Kregion-{number} done ({done}/{total})"),
+            Progress::ThreadsChosen { threads } => {
+                write!(err, "\r\x1b[2K{threads} threads chosen")
+            }
+            Progress::Finished => write!(err, "\r\x1b[2K"),
+            _ => Ok(()),
+        };
+        let _ = err.flush();
+    };
+    Ok(convert(doc, params, &mut progress)?)
+}
+
+fn write_all(
+    out: &PipelineOutput,
+    formats: &[(PathBuf, Format)],
+    extras: &Extras<'_>,
+) -> anyhow::Result<()> {
+    // Each output is encoded on its own thread (the PNG preview takes longest), then all are
+    // staged and renamed in order.
+    type Job<'a> = (
+        &'a Path,
+        Box<dyn Fn() -> anyhow::Result<Vec<u8>> + Send + Sync + 'a>,
+    );
+    let design = &out.design;
+    let mut jobs: Vec<Job<'_>> = Vec::new();
+    if let Some(p) = extras.preview {
+        jobs.push((
+            p,
+            Box::new(move || {
+                let mut bytes = Vec::new();
+                write_png(design, &PreviewParams::default(), &mut bytes)?;
+                Ok(bytes)
+            }),
+        ));
+    }
+    for (path, format) in formats {
+        let format = *format;
+        jobs.push((
+            path,
+            Box::new(move || {
+                let mut bytes = Vec::new();
+                format.write(design, &mut bytes)?;
+                Ok(bytes)
+            }),
+        ));
+    }
+    if let Some(p) = extras.svg {
+        jobs.push((
+            p,
+            Box::new(move || {
+                let mut bytes = Vec::new();
+                render_svg(design, &PreviewParams::default(), &mut bytes)?;
+                Ok(bytes)
+            }),
+        ));
+    }
+    if let Some(p) = extras.report {
+        jobs.push((p, Box::new(|| Ok(serde_json::to_vec_pretty(&out.report)?))));
+    }
+    let encoded: Vec<anyhow::Result<Vec<u8>>> = std::thread::scope(|s| {
+        let handles: Vec<_> = jobs.iter().map(|(_, job)| s.spawn(job)).collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("internal error: encoder panicked")))
+            })
+            .collect()
+    });
+    let mut staged = Outputs::default();
+    for ((path, _), bytes) in jobs.iter().zip(encoded) {
+        let bytes = bytes.with_context(|| path.display().to_string())?;
+        staged.stage(path, &bytes)?;
+    }
+    staged.commit()
+}
+
+fn summary(out: &PipelineOutput, formats: &[(PathBuf, Format)], extras: &Extras<'_>) {
+    let r = &out.report;
+    println!(
+        "{}: {} regions, {:.1} x {:.1} mm, {} stitches, {} threads, {} colour changes, {} trims, {:.0} ms",
+        r.source,
+        r.regions.len(),
+        r.size_mm[0],
+        r.size_mm[1],
+        r.counts.stitches,
+        r.threads.len(),
+        r.counts.color_changes,
+        r.counts.trims,
+        r.timings.total_ms
+    );
+    for t in &r.threads {
+        println!(
+            "  thread {} {} {} {} (max dE00 {:.1})",
+            t.brand, t.code, t.name, t.hex, t.max_delta_e
+        );
+    }
+    for p in formats
+        .iter()
+        .map(|(p, _)| p.as_path())
+        .chain(extras.preview)
+        .chain(extras.svg)
+        .chain(extras.report)
+    {
+        println!("  wrote {}", p.display());
+    }
+}
+
+fn run_demo(a: &DemoArgs) -> anyhow::Result<()> {
+    let params = a.params()?;
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("{}: cannot create folder", a.out.display()))?;
+    let doc = demo_document()?;
+    let image = doc
+        .to_design(&DesignOptions::default())?
+        .image_bytes()?
+        .into_owned();
+    let json_path = a.out.join("demo.json");
+    let out = run_pipeline(&doc, &params, a.quiet)?;
+    let mut staged = Outputs::default();
+    staged.stage(&json_path, doc.to_json_string()?.as_bytes())?;
+    staged.stage(&a.out.join("demo.png"), &image)?;
+    staged.commit()?;
+    let formats = [
+        (a.out.join("demo.dst"), Format::Dst),
+        (a.out.join("demo.pes"), Format::Pes),
+    ];
+    let preview = a.out.join("demo-preview.png");
+    let extras = Extras {
+        preview: Some(&preview),
+        svg: None,
+        report: None,
+    };
+    write_all(&out, &formats, &extras)?;
+    if !a.quiet {
+        summary(&out, &formats, &extras);
+        println!(
+            "  design {} (convert it with: embroider convert)",
+            json_path.display()
+        );
+    }
+    Ok(())
+}
+
+fn run_inspect(a: &InspectArgs) -> anyhow::Result<()> {
+    let ext = a
+        .file
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if ext == "json" {
+        return inspect_labelme(a);
+    }
+    let format = Format::from_extension(&ext).ok_or_else(|| {
+        usage(format!(
+            "{}: unknown file type (use .dst, .exp, .pes, .jef or .json)",
+            a.file.display()
+        ))
+    })?;
+    let name = a.file.display().to_string();
+    let file = std::fs::File::open(&a.file).with_context(|| format!("{name}: cannot read"))?;
+    let design = format
+        .read(std::io::BufReader::new(file))
+        .with_context(|| name.clone())?;
+    let value = design_json(&name, format, &design);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&value)?);
+    } else {
+        let c = design.counts();
+        println!(
+            "{name}: {} \"{}\", {} stitches, {} jumps, {} trims, {} colour changes",
+            format.name(),
+            design.name,
+            c.stitches,
+            c.jumps,
+            c.trims,
+            c.color_changes
+        );
+        if let Some(b) = design.bounds() {
+            println!(
+                "  extent ({:.1}, {:.1}) to ({:.1}, {:.1}) mm: {:.1} x {:.1} mm",
+                b.min.x,
+                b.min.y,
+                b.max.x,
+                b.max.y,
+                b.max.x - b.min.x,
+                b.max.y - b.min.y
+            );
+        }
+        if let Some(l) = design.stitch_lengths() {
+            let h = StitchHistogram::from_design(&design);
+            println!(
+                "  stitch length {:.2} to {:.2} mm, mean {:.2} mm, {} under 0.3 mm, {} over 7 mm, thread {:.0} mm",
+                l.min, l.max, l.mean, h.below_0_3_mm, h.above_7_mm, l.total
+            );
+        }
+        for b in design.color_blocks() {
+            let n = b
+                .stitches
+                .iter()
+                .filter(|s| s.command == embroider_stitch::Command::Stitch)
+                .count();
+            match b.thread {
+                Some(t) => println!(
+                    "  block {}: {} {} {} {}, {n} stitches",
+                    b.index + 1,
+                    t.brand,
+                    t.code,
+                    t.name,
+                    t.hex()
+                ),
+                None => println!("  block {}: {n} stitches", b.index + 1),
+            }
+        }
+    }
+    Ok(())
+}
+
+fn design_json(name: &str, format: Format, design: &Design) -> serde_json::Value {
+    let c = design.counts();
+    let bounds = design
+        .bounds()
+        .map(|b| json!({"min": [b.min.x, b.min.y], "max": [b.max.x, b.max.y]}));
+    let lengths = design.stitch_lengths().map(|l| {
+        json!({"count": l.count, "min_mm": l.min, "max_mm": l.max, "mean_mm": l.mean, "total_mm": l.total})
+    });
+    let blocks: Vec<serde_json::Value> = design
+        .color_blocks()
+        .map(|b| {
+            json!({
+                "index": b.index,
+                "thread": b.thread.map(|t| json!({"brand": t.brand, "code": t.code, "name": t.name, "hex": t.hex()})),
+                "records": b.stitches.len(),
+            })
+        })
+        .collect();
+    json!({
+        "file": name,
+        "format": format.name(),
+        "name": design.name,
+        "counts": {"stitches": c.stitches, "jumps": c.jumps, "trims": c.trims, "color_changes": c.color_changes},
+        "bounds_mm": bounds,
+        "stitch_lengths": lengths,
+        "histogram": StitchHistogram::from_design(design),
+        "color_blocks": blocks,
+    })
+}
+
+fn inspect_labelme(a: &InspectArgs) -> anyhow::Result<()> {
+    let doc = LabelmeDocument::from_path(&a.file)?;
+    let design = doc.to_design(&DesignOptions::default())?;
+    let image = match &design.image {
+        embroider_fields::ImageSource::File(p) => format!("file {}", p.display()),
+        embroider_fields::ImageSource::Embedded(b) => format!("embedded ({} bytes)", b.len()),
+        embroider_fields::ImageSource::None => "missing".to_owned(),
+    };
+    let regions: Vec<serde_json::Value> = design
+        .regions
+        .iter()
+        .map(|r| {
+            json!({
+                "number": r.number,
+                "label": r.label,
+                "vertices": r.region.vertices().len(),
+                "area_mm2": r.region.area(),
+                "strokes": r.strokes.len(),
+            })
+        })
+        .collect();
+    if a.json {
+        let v = json!({
+            "file": a.file.display().to_string(),
+            "format": "labelme",
+            "size_mm": DesignOptions::default().size_mm,
+            "mm_per_px": design.transform.mm_per_px,
+            "image": image,
+            "regions": regions,
+            "ignored_shapes": design.ignored.len(),
+            "dropped_strokes": design.dropped_strokes.iter().map(|d| d.to_string()).collect::<Vec<_>>(),
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "{}: labelme design, {} regions, image {image}, {:.4} mm/px at 100 mm",
+            a.file.display(),
+            design.regions.len(),
+            design.transform.mm_per_px
+        );
+        for r in &design.regions {
+            println!(
+                "  {}: {} vertices, {:.0} mm^2, {} strokes",
+                r.label,
+                r.region.vertices().len(),
+                r.region.area(),
+                r.strokes.len()
+            );
+        }
+        for d in &design.dropped_strokes {
+            println!("  {d}");
+        }
+        for s in &design.ignored {
+            println!("  {s}");
+        }
+    }
+    Ok(())
+}
+
+fn run_palettes(a: &PalettesArgs) -> anyhow::Result<()> {
+    let catalogues: Vec<Catalogue> = BUILTIN_CATALOGUES
+        .iter()
+        .filter_map(|n| Catalogue::builtin(n))
+        .collect();
+    if a.json {
+        let v: Vec<serde_json::Value> = catalogues
+            .iter()
+            .map(|c| {
+                json!({
+                    "name": c.name,
+                    "threads": c.threads.iter().zip(&c.indices).map(|(t, i)| json!({
+                        "brand": t.brand, "code": t.code, "name": t.name, "hex": t.hex(), "index": i,
+                    })).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        for c in &catalogues {
+            let brand = c.threads.first().map_or("", |t| t.brand.as_str());
+            println!("{:<14} {:>3} threads  {brand}", c.name, c.len());
+        }
+        println!("also: exact (the image's own colours) or a palette file (.gpl or .csv)");
+    }
+    Ok(())
+}

@@ -1,0 +1,771 @@
+//! The whole-design pipeline (issue 7): a Labelme document and its image in, a [`Design`]
+//! and its quality [`Report`] out.
+//!
+//! Per region (paper section 4.3): the tone and the two colours `s1`, `s2` from the image;
+//! the direction field from the strokes; a background layer in `s1` at uniform density
+//! `1 / b`, its lines turned by [`PipelineParams::background_angle_deg`] against the field;
+//! and, unless the tone is flat, a foreground layer in `s2` at density `alpha = t / b`
+//! along the field. Each layer runs the engine (sections 3.1 to 3.3), the regulariser
+//! (section 3.4), joining (section 3.5) and stitch planning. The regions are independent
+//! (section 4.5 computes them separately), so they run in parallel with rayon; results are
+//! collected in region order, so the output does not depend on the number of threads.
+//! Threads are then chosen for all regions jointly within the machine's budget
+//! ([`assign_threads`]), and the layers are sewn in the order that needs fewer colour
+//! changes (see [`SewingOrder`]).
+
+use std::time::Instant;
+
+use embroider_color::{
+    BudgetParams, Catalogue, Color, RegionColors, RgbImage, ThreadSource, ToneParams,
+    assign_threads, decode_image, delta_e2000, extract_tone,
+};
+use embroider_core::{
+    DensityField, DirectionField, EngineParams, Point, Region, RegularizeParams, Regularizer,
+    Rotated, Weights, pt, require_positive, require_range, streamlines,
+};
+use embroider_fields::{
+    DesignOptions, DesignRegion, LabelmeDocument, PixelTransform, RasterDensity, StrokeField,
+    StrokeFieldParams,
+};
+use image::ImageEncoder as _;
+use rayon::prelude::*;
+
+use crate::metrics::{
+    CountsReport, LayerReport, LayerTimings, RegionReport, Report, StitchHistogram, ThreadReport,
+    Timings, density_error, direction_error,
+};
+use crate::{
+    Design, Error, JoinParams, LayerParams, PlanParams, add_layer, join_lines, plan_stitches,
+};
+
+/// Where the threads come from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Palette {
+    /// The Brother PEC 64-colour chart (what PES files index). The default.
+    #[default]
+    Brother,
+    /// The Janome chart (what JEF files index).
+    Janome,
+    /// The extracted colours themselves (DST and EXP store no colour; PES and JEF writers
+    /// map them to their chart).
+    Exact,
+    /// A user palette (see [`embroider_color::read_palette_path`]).
+    Custom(Catalogue),
+}
+
+/// In which order the layers are sewn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SewingOrder {
+    /// Whichever of the two below needs fewer colour changes, [`SewingOrder::PerRegion`]
+    /// on a tie (consecutive layers of one region start near each other, so travel is
+    /// short). The default.
+    #[default]
+    Auto,
+    /// Region by region, each background then its foreground.
+    PerRegion,
+    /// Every background (in region order), then every foreground: fewer colour changes
+    /// when many regions share their background or foreground thread. Each foreground is
+    /// still sewn after its own background, as the paper requires.
+    BackgroundsFirst,
+}
+
+impl SewingOrder {
+    /// `per-region` or `backgrounds-first` (`auto` before the choice).
+    pub fn name(self) -> &'static str {
+        match self {
+            SewingOrder::Auto => "auto",
+            SewingOrder::PerRegion => "per-region",
+            SewingOrder::BackgroundsFirst => "backgrounds-first",
+        }
+    }
+}
+
+/// Parameters of [`convert`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PipelineParams {
+    /// Longest side of the regions' bounding box, in mm. Default: 100 mm (the authors'
+    /// convention); allowed 1 to 2000 mm.
+    pub size_mm: f64,
+    /// Thread width `b`, in mm: the background's line spacing and the scale of the
+    /// foreground's density `alpha = t / b`. Default: 0.4 mm (paper §4.4); allowed 0.05 to
+    /// 5 mm.
+    pub thread_mm: f64,
+    /// The regulariser's slider (paper §3.4, Figure 7), 0 favouring direction, 1 density.
+    /// Default: 1/6, the paper's weights (`Weights::default().trade_off()`).
+    pub trade_off: f64,
+    /// Thread source. Default: [`Palette::Brother`].
+    pub palette: Palette,
+    /// Most distinct threads in the design. Default: 10 (paper §3: machines load about 10).
+    pub max_threads: usize,
+    /// Angle between the background's lines and the direction field, in degrees.
+    /// Default: 90 degrees (issue 7: the background runs across the foreground).
+    pub background_angle_deg: f64,
+    /// Sewing order. Default: [`SewingOrder::Auto`].
+    pub order: SewingOrder,
+    /// Tone extraction. Default: [`ToneParams::default`].
+    pub tone: ToneParams,
+    /// Direction field interpolation. Default: [`StrokeFieldParams::default`].
+    pub field: StrokeFieldParams,
+    /// Stitch planning. Default: [`PlanParams::default`].
+    pub plan: PlanParams,
+    /// Layers into the design. Default: [`LayerParams::default`].
+    pub layer: LayerParams,
+}
+
+impl Default for PipelineParams {
+    fn default() -> PipelineParams {
+        PipelineParams {
+            size_mm: 100.0,
+            thread_mm: 0.4,
+            trade_off: Weights::default().trade_off(),
+            palette: Palette::Brother,
+            max_threads: 10,
+            background_angle_deg: 90.0,
+            order: SewingOrder::Auto,
+            tone: ToneParams::default(),
+            field: StrokeFieldParams::default(),
+            plan: PlanParams::default(),
+            layer: LayerParams::default(),
+        }
+    }
+}
+
+impl PipelineParams {
+    /// Rejects NaN, zero, negative and absurd values.
+    pub fn validate(&self) -> Result<(), Error> {
+        DesignOptions {
+            size_mm: self.size_mm,
+        }
+        .validate()
+        .map_err(|e| match e {
+            embroider_fields::Error::Parameter(c) => Error::Core(c),
+            other => Error::Fields(other),
+        })?;
+        require_positive("thread_mm", self.thread_mm)?;
+        require_range("thread_mm", self.thread_mm, 0.05, 5.0)?;
+        require_range("trade_off", self.trade_off, 0.0, 1.0)?;
+        require_range("max_threads", self.max_threads as f64, 1.0, 255.0)?;
+        require_range(
+            "background_angle_deg",
+            self.background_angle_deg,
+            -360.0,
+            360.0,
+        )?;
+        self.plan.validate()?;
+        self.layer.validate()?;
+        Ok(())
+    }
+}
+
+/// What [`convert`] reports while it works (the CLI draws it; the library never prints).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Progress {
+    /// The document is valid and the image decoded; `regions` regions follow.
+    Started {
+        /// Number of regions.
+        regions: usize,
+    },
+    /// A region's layers are done. Regions finish in parallel, in any order.
+    RegionDone {
+        /// The region's number.
+        number: u32,
+        /// Regions done so far, this one included.
+        done: usize,
+        /// Number of regions.
+        total: usize,
+    },
+    /// Threads are chosen.
+    ThreadsChosen {
+        /// Distinct threads in the design.
+        threads: usize,
+    },
+    /// The design is assembled.
+    Finished,
+}
+
+/// The result of [`convert`].
+#[derive(Debug, Clone)]
+pub struct PipelineOutput {
+    /// The design, centred on the origin, ready for [`crate::Format::write`].
+    pub design: Design,
+    /// The quality report.
+    pub report: Report,
+}
+
+/// One layer of one region, before threads are chosen.
+struct LayerWork {
+    needles: Vec<Point>,
+    report: LayerReport,
+}
+
+/// One region's layers and colours.
+struct RegionWork {
+    s1: Color,
+    s2: Option<Color>,
+    foreground_share: f64,
+    background: LayerWork,
+    foreground: Option<LayerWork>,
+    tone_ms: f64,
+    field_ms: f64,
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+/// Converts a Labelme document (outlines, strokes and the image) into a design.
+///
+/// Errors name the document and, where one region is at fault, its label.
+pub fn convert(
+    doc: &LabelmeDocument,
+    params: &PipelineParams,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<PipelineOutput, Error> {
+    let start = Instant::now();
+    let src = doc.source_name().to_owned();
+    params.validate().map_err(|e| Error::Input {
+        source_name: src.clone(),
+        reason: e.to_string(),
+    })?;
+    let design = doc.to_design(&DesignOptions {
+        size_mm: params.size_mm,
+    })?;
+    let bytes = design.image_bytes()?;
+    let image = decode_image(&bytes).map_err(|e| Error::Input {
+        source_name: src.clone(),
+        reason: e.to_string(),
+    })?;
+    drop(bytes);
+    let read_ms = ms(start);
+    let total = design.regions.len();
+    progress(Progress::Started { regions: total });
+
+    let t = Instant::now();
+    let work = run_regions(
+        &design.regions,
+        &image,
+        &design.transform,
+        params,
+        &src,
+        progress,
+    )?;
+    let regions_ms = ms(t);
+
+    let t = Instant::now();
+    let colors: Vec<RegionColors> = work
+        .iter()
+        .map(|w| RegionColors {
+            s1: w.s1,
+            s2: w.s2,
+            weight: 1.0,
+        })
+        .collect();
+    let catalogue = match &params.palette {
+        Palette::Brother => Some(Catalogue::brother_pec()),
+        Palette::Janome => Some(Catalogue::janome_jef()),
+        Palette::Exact => None,
+        Palette::Custom(c) => Some(c.clone()),
+    };
+    let source = match &catalogue {
+        Some(c) => ThreadSource::Catalogue(c),
+        None => ThreadSource::Exact,
+    };
+    let budget = BudgetParams {
+        max_threads: params.max_threads,
+        ..BudgetParams::default()
+    };
+    let assignment = assign_threads(&colors, source, &budget).map_err(|e| Error::Input {
+        source_name: src.clone(),
+        reason: format!("threads: {e}"),
+    })?;
+    let threads_ms = ms(t);
+    progress(Progress::ThreadsChosen {
+        threads: assignment.threads.len(),
+    });
+
+    // The layers as (region, is foreground, catalogue thread), in both candidate orders.
+    let t = Instant::now();
+    let per_region: Vec<(usize, bool, usize)> = work
+        .iter()
+        .enumerate()
+        .flat_map(|(r, w)| {
+            let a = &assignment.regions[r];
+            let fg = match (&w.foreground, a.foreground) {
+                (Some(_), Some(f)) => Some((r, true, f)),
+                _ => None,
+            };
+            std::iter::once((r, false, a.background)).chain(fg)
+        })
+        .collect();
+    let mut backgrounds_first: Vec<(usize, bool, usize)> = per_region.clone();
+    backgrounds_first.sort_by_key(|&(r, fg, _)| (fg, r));
+    let order = match params.order {
+        SewingOrder::Auto => {
+            if changes(&backgrounds_first, &work) < changes(&per_region, &work) {
+                SewingOrder::BackgroundsFirst
+            } else {
+                SewingOrder::PerRegion
+            }
+        }
+        o => o,
+    };
+    let layers = if order == SewingOrder::BackgroundsFirst {
+        &backgrounds_first
+    } else {
+        &per_region
+    };
+
+    let name = std::path::Path::new(&src).file_stem().map_or_else(
+        || "embroider".to_owned(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    let mut out = Design::new(name, Vec::new());
+    for &(r, fg, thread) in layers {
+        let layer = if fg {
+            work[r].foreground.as_ref()
+        } else {
+            Some(&work[r].background)
+        };
+        let Some(layer) = layer else { continue };
+        add_layer(
+            &mut out,
+            &layer.needles,
+            &assignment.catalogue.threads[thread],
+            &params.layer,
+        )?;
+    }
+    out.end();
+    let out = out.centered();
+    progress(Progress::Finished);
+    let assemble_ms = ms(t);
+
+    let report = build_report(
+        &src,
+        params,
+        &design.regions,
+        work,
+        &assignment,
+        order,
+        &out,
+        Timings {
+            read_ms,
+            regions_ms,
+            threads_ms,
+            assemble_ms,
+            total_ms: ms(start),
+        },
+    );
+    Ok(PipelineOutput {
+        design: out,
+        report,
+    })
+}
+
+/// Colour changes of a layer order (empty layers sew nothing and do not count).
+fn changes(order: &[(usize, bool, usize)], work: &[RegionWork]) -> usize {
+    let threads: Vec<usize> = order
+        .iter()
+        .filter(|&&(r, fg, _)| {
+            let l = if fg {
+                work[r].foreground.as_ref()
+            } else {
+                Some(&work[r].background)
+            };
+            l.is_some_and(|l| !l.needles.is_empty())
+        })
+        .map(|&(_, _, t)| t)
+        .collect();
+    threads.windows(2).filter(|w| w[0] != w[1]).count()
+}
+
+/// Every region's layers, in parallel, collected in region order. Progress goes through a
+/// channel to the calling thread, which owns the (not thread-safe) callback.
+fn run_regions(
+    regions: &[DesignRegion],
+    image: &RgbImage,
+    transform: &PixelTransform,
+    params: &PipelineParams,
+    src: &str,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Vec<RegionWork>, Error> {
+    let total = regions.len();
+    let (tx, rx) = std::sync::mpsc::channel::<u32>();
+    std::thread::scope(|s| {
+        let worker = s.spawn(move || {
+            regions
+                .par_iter()
+                .map(|r| {
+                    let out =
+                        region_work(r, image, transform, params).map_err(|reason| Error::Region {
+                            source_name: src.to_owned(),
+                            label: r.label.clone(),
+                            reason,
+                        });
+                    // The receiver only goes away once every region is done.
+                    let _ = tx.send(r.number);
+                    out
+                })
+                // Every region runs to the end, so the error reported is the first in
+                // region order whatever the scheduling.
+                .collect::<Vec<Result<RegionWork, Error>>>()
+                .into_iter()
+                .collect::<Result<Vec<_>, Error>>()
+        });
+        for (done, number) in rx.iter().enumerate() {
+            progress(Progress::RegionDone {
+                number,
+                done: done + 1,
+                total,
+            });
+        }
+        worker.join().unwrap_or_else(|_| {
+            Err(Error::Input {
+                source_name: src.to_owned(),
+                reason: "internal error: a region worker panicked".into(),
+            })
+        })
+    })
+}
+
+/// Tone, field and both layers of one region; errors are prefixed with the stage.
+fn region_work(
+    r: &DesignRegion,
+    image: &RgbImage,
+    transform: &PixelTransform,
+    params: &PipelineParams,
+) -> Result<RegionWork, String> {
+    let b = params.thread_mm;
+    let t = Instant::now();
+    let px: Vec<Point> = r
+        .region
+        .vertices()
+        .iter()
+        .map(|&p| transform.to_px(p))
+        .collect();
+    let px_region = Region::new(px).map_err(|e| format!("outline in pixels: {e}"))?;
+    let tone = extract_tone(image, &px_region, &params.tone).map_err(|e| format!("tone: {e}"))?;
+    let tone_ms = ms(t);
+
+    let t = Instant::now();
+    let field = StrokeField::build(&r.region, &r.strokes, &params.field)
+        .map_err(|e| format!("direction field: {e}"))?;
+    let field_ms = ms(t);
+
+    let angle = params.background_angle_deg.to_radians();
+    let bg_dir = Rotated::new(|p: Point| field.direction(p), angle);
+    let bg_den = |_: Point| Some(1.0 / b);
+    let background = layer(&r.region, &bg_dir, &bg_den, None, params, "background")
+        .map_err(|e| format!("background layer: {e}"))?;
+
+    let foreground = match tone.s2 {
+        None => None,
+        Some(_) => {
+            let mut grid = tone.tone.clone();
+            grid.spec.origin = transform.to_mm(grid.spec.origin);
+            grid.spec.spacing *= transform.mm_per_px;
+            let density = RasterDensity::from_tone(grid, b).map_err(|e| format!("density: {e}"))?;
+            let entry = background.needles.last().copied();
+            let fg = layer(&r.region, &field, &density, entry, params, "foreground")
+                .map_err(|e| format!("foreground layer: {e}"))?;
+            Some(fg)
+        }
+    };
+    Ok(RegionWork {
+        s1: tone.s1,
+        s2: tone.s2,
+        foreground_share: tone.stats.foreground_share,
+        background,
+        foreground,
+        tone_ms,
+        field_ms,
+    })
+}
+
+/// Engine -> regulariser -> join -> plan for one layer.
+fn layer<V, A>(
+    region: &Region,
+    dir: &V,
+    den: &A,
+    entry: Option<Point>,
+    params: &PipelineParams,
+    name: &'static str,
+) -> Result<LayerWork, Error>
+where
+    V: DirectionField + ?Sized,
+    A: DensityField + ?Sized,
+{
+    let b = params.thread_mm;
+    let mut timings = LayerTimings::default();
+    let t = Instant::now();
+    let engine = EngineParams {
+        thread_width_mm: b,
+        ..EngineParams::default()
+    };
+    let s = streamlines(region, dir, den, &engine)?;
+    timings.engine_ms = ms(t);
+    let lines: Vec<Vec<Point>> = s
+        .lines
+        .iter()
+        .filter(|l| l.points.len() >= 2)
+        .map(|l| l.points.clone())
+        .collect();
+    let mut report = LayerReport {
+        layer: name,
+        sources: s.stats.interior_sources + s.stats.boundary_sources,
+        sinks: s.stats.sinks,
+        lines: lines.len(),
+        stitches: 0,
+        thread_length_mm: 0.0,
+        direction_error_deg: Default::default(),
+        density_error: Default::default(),
+        connector_length_mm: 0.0,
+        jumps: 0,
+        stitch_lengths: StitchHistogram::default(),
+        timings,
+    };
+    if lines.is_empty() {
+        return Ok(LayerWork {
+            needles: Vec::new(),
+            report,
+        });
+    }
+
+    let t = Instant::now();
+    let reg_params = RegularizeParams {
+        thread_width_mm: b,
+        weights: Weights::from_trade_off(params.trade_off),
+        ..RegularizeParams::default()
+    };
+    let regularizer = Regularizer::new(region, &lines, dir, den, &reg_params)?;
+    let solved = regularizer.solve();
+    report.density_error = density_error(&solved.lines, regularizer.density_edges());
+    drop(regularizer);
+    report.timings.regularize_ms = ms(t);
+
+    let t = Instant::now();
+    let join = JoinParams {
+        entry,
+        ..JoinParams::default()
+    };
+    let joined = join_lines(region, &solved.lines, den, &join)?;
+    report.timings.join_ms = ms(t);
+    report.connector_length_mm = joined.connector_length_mm;
+    report.jumps = joined.jumps;
+
+    let t = Instant::now();
+    let needles = plan_stitches(&joined.points, &params.plan)?;
+    report.timings.plan_ms = ms(t);
+    report.stitches = needles.len();
+    report.stitch_lengths = StitchHistogram::from_points(&needles);
+    report.thread_length_mm = needles.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    report.direction_error_deg = direction_error(&needles, dir);
+    Ok(LayerWork { needles, report })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn build_report(
+    src: &str,
+    params: &PipelineParams,
+    regions: &[DesignRegion],
+    work: Vec<RegionWork>,
+    assignment: &embroider_color::ThreadAssignment,
+    order: SewingOrder,
+    design: &Design,
+    timings: Timings,
+) -> Report {
+    let cat = &assignment.catalogue;
+    // Report threads in the order they are sewn first.
+    let mut used: Vec<usize> = Vec::new();
+    for t in &design.threads {
+        if let Some(i) = cat.threads.iter().position(|c| c == t)
+            && !used.contains(&i)
+        {
+            used.push(i);
+        }
+    }
+    for &i in &assignment.threads {
+        if !used.contains(&i) {
+            used.push(i);
+        }
+    }
+    let mut threads: Vec<ThreadReport> = used
+        .iter()
+        .map(|&i| {
+            let t = &cat.threads[i];
+            ThreadReport {
+                brand: t.brand.clone(),
+                code: t.code.clone(),
+                name: t.name.clone(),
+                hex: t.hex(),
+                max_delta_e: 0.0,
+            }
+        })
+        .collect();
+    let slot = |i: usize| used.iter().position(|&u| u == i).unwrap_or(0);
+    let mut region_reports = Vec::with_capacity(work.len());
+    for ((r, w), a) in regions.iter().zip(work).zip(&assignment.regions) {
+        let bg_de = delta_e2000(w.s1, cat.threads[a.background].color());
+        let fg_de = match (w.s2, a.foreground) {
+            (Some(s2), Some(f)) => Some(delta_e2000(s2, cat.threads[f].color())),
+            _ => None,
+        };
+        let bs = slot(a.background);
+        threads[bs].max_delta_e = threads[bs].max_delta_e.max(bg_de);
+        if let (Some(f), Some(de)) = (a.foreground, fg_de) {
+            let fs = slot(f);
+            threads[fs].max_delta_e = threads[fs].max_delta_e.max(de);
+        }
+        let mut layers = vec![w.background.report];
+        layers.extend(w.foreground.map(|f| f.report));
+        region_reports.push(RegionReport {
+            number: r.number,
+            label: r.label.clone(),
+            area_mm2: r.region.area(),
+            flat: w.s2.is_none(),
+            s1: w.s1.hex(),
+            s2: w.s2.map(|c| c.hex()),
+            background_thread: bs,
+            foreground_thread: a.foreground.map(slot),
+            background_delta_e: bg_de,
+            foreground_delta_e: fg_de,
+            foreground_share: w.foreground_share,
+            layers,
+            tone_ms: w.tone_ms,
+            field_ms: w.field_ms,
+        });
+    }
+    let size = design
+        .bounds()
+        .map_or([0.0, 0.0], |b| [b.max.x - b.min.x, b.max.y - b.min.y]);
+    let stitch_lengths = StitchHistogram::from_design(design);
+    let thread_length_mm = design.stitch_lengths().map_or(0.0, |s| s.total);
+    Report {
+        source: src.to_owned(),
+        size_mm: size,
+        thread_mm: params.thread_mm,
+        order: order.name(),
+        regions: region_reports,
+        threads,
+        catalogue: cat.name.clone(),
+        budget_loss: assignment.loss(),
+        counts: CountsReport::of(design),
+        stitch_lengths,
+        thread_length_mm,
+        timings,
+    }
+}
+
+/// A built-in two-region design for demos and tests: a 240 x 160 px image (a leaf shaded
+/// from dark to light green along its axis, and a disc shaded from white at the centre to
+/// red at the rim, on white) embedded as `imageData` with `imagePath` `demo.png`, the two
+/// outlines and direction strokes (along the leaf; round the disc).
+pub fn demo_document() -> Result<LabelmeDocument, Error> {
+    let (w, h) = (240u32, 160u32);
+    let leaf_c = pt(75.0, 80.0);
+    let (leaf_a, leaf_b) = (62.0, 34.0);
+    let disc_c = pt(180.0, 80.0);
+    let disc_r = 50.0;
+    let img = RgbImage::from_fn(w, h, |x, y| {
+        let p = pt(f64::from(x) + 0.5, f64::from(y) + 0.5);
+        let lerp = |a: [f64; 3], b: [f64; 3], t: f64| {
+            let t = t.clamp(0.0, 1.0);
+            image::Rgb([0, 1, 2].map(|k| (a[k] + (b[k] - a[k]) * t).round() as u8))
+        };
+        let (dx, dy) = ((p.x - leaf_c.x) / leaf_a, (p.y - leaf_c.y) / leaf_b);
+        if dx * dx + dy * dy <= 1.0 {
+            return lerp([20.0, 90.0, 40.0], [190.0, 230.0, 150.0], (dx + 1.0) / 2.0);
+        }
+        let d = (p - disc_c).norm() / disc_r;
+        if d <= 1.0 {
+            return lerp([250.0, 240.0, 235.0], [200.0, 30.0, 40.0], d);
+        }
+        image::Rgb([255, 255, 255])
+    });
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(img.as_raw(), w, h, image::ExtendedColorType::Rgb8)
+        .map_err(|e| Error::Image(e.to_string()))?;
+    let n = 48;
+    let ring = |c: Point, a: f64, b: f64| {
+        (0..n).map(move |k| {
+            let th = std::f64::consts::TAU * k as f64 / n as f64;
+            pt(c.x + a * th.cos(), c.y + b * th.sin())
+        })
+    };
+    Ok(LabelmeDocument::builder()
+        .image_path("demo.png")
+        .image_data(&png)
+        .image_size(w, h)
+        .region(1, ring(leaf_c, leaf_a - 1.0, leaf_b - 1.0))
+        .line(1, pt(20.0, 84.0), pt(130.0, 76.0))
+        .region(2, ring(disc_c, disc_r - 1.0, disc_r - 1.0))
+        .line(2, pt(150.0, 45.0), pt(210.0, 45.0))
+        .line(2, pt(215.0, 80.0), pt(215.0, 82.0))
+        .line(2, pt(210.0, 115.0), pt(150.0, 115.0))
+        .line(2, pt(145.0, 80.0), pt(145.0, 78.0))
+        .build()
+        .with_source_name("demo.json"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn params_reject_absurd_values() {
+        let ok = PipelineParams::default();
+        assert!(ok.validate().is_ok());
+        assert!((ok.trade_off - 1.0 / 6.0).abs() < 1e-12);
+        for bad in [
+            PipelineParams {
+                thread_mm: 0.0,
+                ..ok.clone()
+            },
+            PipelineParams {
+                thread_mm: f64::NAN,
+                ..ok.clone()
+            },
+            PipelineParams {
+                size_mm: -5.0,
+                ..ok.clone()
+            },
+            PipelineParams {
+                size_mm: 1e9,
+                ..ok.clone()
+            },
+            PipelineParams {
+                trade_off: 2.0,
+                ..ok.clone()
+            },
+            PipelineParams {
+                max_threads: 0,
+                ..ok.clone()
+            },
+        ] {
+            assert!(bad.validate().is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn demo_converts_deterministically() {
+        let doc = demo_document().unwrap();
+        let params = PipelineParams {
+            size_mm: 30.0,
+            ..PipelineParams::default()
+        };
+        let mut events = Vec::new();
+        let a = convert(&doc, &params, &mut |p| events.push(p)).unwrap();
+        assert_eq!(events.first(), Some(&Progress::Started { regions: 2 }));
+        assert_eq!(events.last(), Some(&Progress::Finished));
+        assert_eq!(a.report.regions.len(), 2);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let b = pool
+            .install(|| convert(&doc, &params, &mut |_| {}))
+            .unwrap();
+        assert_eq!(a.design, b.design);
+    }
+}

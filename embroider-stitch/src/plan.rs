@@ -116,10 +116,15 @@ pub fn plan_stitches(path: &[Point], params: &PlanParams) -> Result<Vec<Point>, 
     let total = line.total();
     let k = params.tie_stitches;
     let tie = params.tie_stitch_mm.min(total / 4.0);
-    let ties = k > 0 && tie >= params.min_corner_stitch_mm;
+    // Locks need their chords, not only their arclength, to clear the corner minimum (a
+    // bend inside the first or last lock length shortens them).
+    let ties = k > 0
+        && tie >= params.min_corner_stitch_mm
+        && (line.at(tie) - line.at(0.0)).norm() >= params.min_corner_stitch_mm
+        && (line.at(total) - line.at(total - tie)).norm() >= params.min_corner_stitch_mm;
     let inset = if ties && k % 2 == 1 { tie } else { 0.0 };
     let run = line.sub(inset, total - inset);
-    let main = plan_run(&run, params);
+    let main = enforce_floor(plan_run(&run, params), params);
 
     let mut out = Vec::with_capacity(main.len() + 2 * k + 2);
     if ties {
@@ -139,6 +144,39 @@ pub fn plan_stitches(path: &[Point], params: &PlanParams) -> Result<Vec<Point>, 
         out = main;
     }
     Ok(out)
+}
+
+/// The last word on short stitches: a needle point that still makes a stitch shorter than
+/// the corner minimum (a corner kept on both sides of a tiny excursion, for example) is
+/// dropped when the merged stitch stays within the maximum. The floor outranks the
+/// tolerance (docs/stitching.md). The first and last points always stay.
+fn enforce_floor(pts: Vec<Point>, params: &PlanParams) -> Vec<Point> {
+    let floor = params.min_corner_stitch_mm - 1e-12;
+    let max = params.max_stitch_mm + 1e-12;
+    if pts.len() < 3 {
+        return pts;
+    }
+    let n = pts.len();
+    let mut out: Vec<Point> = Vec::with_capacity(n);
+    out.push(pts[0]);
+    for i in 1..n - 1 {
+        let last = *out.last().expect("the first point is in");
+        let p = pts[i];
+        if (p - last).norm() < floor && (pts[i + 1] - last).norm() <= max {
+            continue;
+        }
+        out.push(p);
+    }
+    let e = pts[n - 1];
+    if out.len() >= 2 {
+        let last = out[out.len() - 1];
+        let before = out[out.len() - 2];
+        if (e - last).norm() < floor && (e - before).norm() <= max && (e - before).norm() >= floor {
+            out.pop();
+        }
+    }
+    out.push(e);
+    out
 }
 
 /// Cumulative arclength of a polyline without repeated points.

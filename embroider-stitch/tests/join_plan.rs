@@ -266,7 +266,23 @@ proptest! {
         let params = PlanParams::default();
         let s = plan_stitches(&path, &params).unwrap();
         let total: f64 = path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-        if total >= 4.0 * params.tie_stitch_mm {
+        // Locks are sewn when the path is long enough and their chords clear the corner
+        // minimum (a sharp bend in the first or last lock length drops them).
+        let along = |from_end: bool| {
+            let mut acc = 0.0;
+            let pts: Vec<Point> = if from_end { path.iter().rev().copied().collect() } else { path.clone() };
+            for w in pts.windows(2) {
+                let l = (w[1] - w[0]).norm();
+                if acc + l >= params.tie_stitch_mm {
+                    let q = w[0] + (w[1] - w[0]) * ((params.tie_stitch_mm - acc) / l);
+                    return (q - pts[0]).norm();
+                }
+                acc += l;
+            }
+            0.0
+        };
+        let locks = along(false) >= params.min_corner_stitch_mm && along(true) >= params.min_corner_stitch_mm;
+        if total >= 4.0 * params.tie_stitch_mm && locks {
             // 3 locks at each end, each at most the lock length.
             for w in s[..4].windows(2).chain(s[s.len() - 4..].windows(2)) {
                 prop_assert!((w[1] - w[0]).norm() <= params.tie_stitch_mm + 1e-9);

@@ -404,21 +404,13 @@ impl Regularizer {
             self.push_row(0, &[(e.b as usize, g), (e.a as usize, -g)], c);
         }
         // Direction (1) and stretch (2) per streamline edge.
-        for li in 0..self.rest.len() {
-            let off = self.tri.offsets[li];
-            for k in 0..self.rest[li].len() - 1 {
-                let (i, j) = (off + k, off + k + 1);
-                let eb = self.flat[j] - self.flat[i];
-                let len = eb.norm();
-                if len == 0.0 {
-                    continue;
-                }
-                let nbar = perp(eb / len) / (theta0 * l);
-                self.push_row(1, &[(j, nbar), (i, -nbar)], 0.0);
-                let s = eb / (l * b);
-                self.push_row(2, &[(i, s)], 0.0);
-                self.push_row(2, &[(j, s)], 0.0);
-            }
+        let edges: Vec<(usize, usize, Vector)> = self.line_edges().collect();
+        for (i, j, eb) in edges {
+            let nbar = perp(eb.normalize()) / (theta0 * l);
+            self.push_row(1, &[(j, nbar), (i, -nbar)], 0.0);
+            let s = eb / (l * b);
+            self.push_row(2, &[(i, s)], 0.0);
+            self.push_row(2, &[(j, s)], 0.0);
         }
         // Regularity (3): |d / b|^2 per vertex, as one row per unknown direction.
         for v in 0..self.flat.len() {
@@ -430,6 +422,19 @@ impl Regularizer {
                 Dof::Along(_, t, _) => self.push_row(3, &[(v, t / b)], 0.0),
             }
         }
+    }
+
+    /// The streamline edges of the rest lines, `(i, j, pbar_j - pbar_i)` with flat vertex
+    /// indices; zero-length edges (which carry no direction) are left out.
+    fn line_edges(&self) -> impl Iterator<Item = (usize, usize, Vector)> + '_ {
+        (0..self.rest.len()).flat_map(move |li| {
+            let off = self.tri.offsets[li];
+            (0..self.rest[li].len() - 1).filter_map(move |k| {
+                let (i, j) = (off + k, off + k + 1);
+                let eb = self.flat[j] - self.flat[i];
+                (eb.norm() > 0.0).then_some((i, j, eb))
+            })
+        })
     }
 
     /// The unweighted normal equations, term by term, and the term of each entry.
@@ -567,21 +572,12 @@ impl Regularizer {
             let r = de.alpha * (pos[de.b as usize] - pos[de.a as usize]).dot(&de.vperp) - 1.0;
             e.den += r * r;
         }
-        for li in 0..self.rest.len() {
-            let off = self.tri.offsets[li];
-            for k in 0..self.rest[li].len() - 1 {
-                let (i, j) = (off + k, off + k + 1);
-                let eb = self.flat[j] - self.flat[i];
-                let len = eb.norm();
-                if len == 0.0 {
-                    continue;
-                }
-                let nbar = perp(eb / len);
-                let r = (pos[j] - pos[i]).dot(&nbar) / (theta0 * l);
-                e.dir += r * r;
-                let s = eb / (l * b);
-                e.stretch += s.dot(&d(i)).powi(2) + s.dot(&d(j)).powi(2);
-            }
+        for (i, j, eb) in self.line_edges() {
+            let nbar = perp(eb.normalize());
+            let r = (pos[j] - pos[i]).dot(&nbar) / (theta0 * l);
+            e.dir += r * r;
+            let s = eb / (l * b);
+            e.stretch += s.dot(&d(i)).powi(2) + s.dot(&d(j)).powi(2);
         }
         for v in 0..pos.len() {
             e.reg += d(v).norm_squared() / (b * b);

@@ -1,6 +1,5 @@
 //! The subcommands.
 
-use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -104,27 +103,29 @@ fn run_pipeline(
     params: &PipelineParams,
     quiet: bool,
 ) -> anyhow::Result<PipelineOutput> {
-    let draw = !quiet && std::io::stderr().is_terminal();
-    let mut progress = |p: Progress| {
-        if !draw {
-            return;
+    // indicatif hides the bar by itself when stderr is not a terminal.
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(0)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} regions")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let mut progress = |p: Progress| match p {
+        Progress::Started { regions } => {
+            bar.set_length(regions as u64);
+            bar.set_message("converting");
         }
-        let mut err = std::io::stderr().lock();
-        // Progress is cosmetic: a failed write to the terminal is not an error.
-        let _ = match p {
-            Progress::Started { regions } => write!(err, "\rconverting {regions} regions"),
-            Progress::RegionDone {
-                number,
-                done,
-                total,
-            } => write!(err, "\r\x1b[2Kregion-{number} done ({done}/{total})"),
-            Progress::ThreadsChosen { threads } => {
-                write!(err, "\r\x1b[2K{threads} threads chosen")
-            }
-            Progress::Finished => write!(err, "\r\x1b[2K"),
-            _ => Ok(()),
-        };
-        let _ = err.flush();
+        Progress::RegionDone { number, done, .. } => {
+            bar.set_position(done as u64);
+            bar.set_message(format!("region-{number} done"));
+        }
+        Progress::ThreadsChosen { threads } => bar.set_message(format!("{threads} threads chosen")),
+        Progress::Finished => bar.finish_and_clear(),
+        _ => {}
     };
     Ok(convert(doc, params, &mut progress)?)
 }

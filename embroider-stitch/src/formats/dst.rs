@@ -145,11 +145,11 @@ pub fn write_dst(design: &Design, mut w: impl Write) -> Result<(), Error> {
     let m = machine(design, &SPEC)?;
     let count = (m.stitch_records + m.jump_records + 3 * m.trims + m.color_changes + 1) as u64;
     if count > 9_999_999 {
-        return Err(too_large("records", count, 9_999_999));
+        return Err(SPEC.too_large("records", count, 9_999_999));
     }
     let color_changes = m.color_changes as u64;
     if color_changes > 999 {
-        return Err(too_large("colour changes", color_changes, 999));
+        return Err(SPEC.too_large("colour changes", color_changes, 999));
     }
     // Extents are distances from the start point (the origin) to the design's edges, in DST's
     // y-up frame: +Y is how far the design reaches up, that is -min(y down).
@@ -187,15 +187,6 @@ pub fn write_dst(design: &Design, mut w: impl Write) -> Result<(), Error> {
     buf.extend_from_slice(&[0x00, 0x00, 0xF3]);
     w.write_all(&buf)?;
     Ok(())
-}
-
-fn too_large(what: &'static str, value: u64, max: u64) -> Error {
-    Error::TooLarge {
-        format: SPEC.name,
-        what,
-        value,
-        max,
-    }
 }
 
 /// Reads Tajima DST. Takes the name from `LA:` and thread colours from extended-header `TC:`

@@ -130,12 +130,7 @@ pub fn write_jef(design: &Design, mut w: impl Write) -> Result<(), Error> {
 /// partial record are tolerated.
 pub fn read_jef(r: impl Read) -> Result<Design, Error> {
     let bytes = read_all(r)?;
-    let truncated = |what, needed: usize| Error::Truncated {
-        format: SPEC.name,
-        what,
-        needed: needed as u64,
-        len: bytes.len() as u64,
-    };
+    let truncated = |what, needed: usize| SPEC.truncated(what, needed, bytes.len());
     let (Some(offset), Some(colors)) = (get_u32(&bytes, 0), get_u32(&bytes, 24)) else {
         return Err(truncated("header", HEADER_LEN));
     };

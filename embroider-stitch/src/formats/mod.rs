@@ -51,6 +51,28 @@ pub(crate) struct Spec {
     pub max_abs: i32,
 }
 
+impl Spec {
+    /// A count or size beyond what this format's header can store.
+    pub(crate) fn too_large(&self, what: &'static str, value: u64, max: u64) -> Error {
+        Error::TooLarge {
+            format: self.name,
+            what,
+            value,
+            max,
+        }
+    }
+
+    /// A file of `len` bytes that ends before `what`, which needs `needed` bytes.
+    pub(crate) fn truncated(&self, what: &'static str, needed: usize, len: usize) -> Error {
+        Error::Truncated {
+            format: self.name,
+            what,
+            needed: needed as u64,
+            len: len as u64,
+        }
+    }
+}
+
 impl Format {
     /// All formats, in the order DST, EXP, PES, JEF.
     pub const ALL: [Format; 4] = [Format::Dst, Format::Exp, Format::Pes, Format::Jef];

@@ -54,7 +54,7 @@ pub fn write_pes(design: &Design, mut w: impl Write) -> Result<(), Error> {
     let m = machine(design, &SPEC)?;
     let blocks = m.color_changes + 1;
     if blocks > 255 {
-        return Err(too_large("colour blocks", blocks as u64, 255));
+        return Err(SPEC.too_large("colour blocks", blocks as u64, 255));
     }
     let palette = palette_indices(design, &Catalogue::brother_pec(), blocks);
     let mut out = Vec::with_capacity(8 * design.stitches.len() + 4096);
@@ -77,15 +77,6 @@ pub fn write_pes(design: &Design, mut w: impl Write) -> Result<(), Error> {
     write_pec(&mut out, design, &m, &palette)?;
     w.write_all(&out)?;
     Ok(())
-}
-
-fn too_large(what: &'static str, value: u64, max: u64) -> Error {
-    Error::TooLarge {
-        format: SPEC.name,
-        what,
-        value,
-        max,
-    }
 }
 
 fn put_string16(out: &mut Vec<u8>, s: &str) {
@@ -166,11 +157,7 @@ fn write_sew_segments(out: &mut Vec<u8>, m: &Machine<'_>, palette: &[u8]) -> Res
         _ => {}
     }
     if seg.sections > usize::from(u16::MAX) {
-        return Err(too_large(
-            "segments",
-            seg.sections as u64,
-            u64::from(u16::MAX),
-        ));
+        return Err(SPEC.too_large("segments", seg.sections as u64, u64::from(u16::MAX)));
     }
     put_u16(out, seg.color_log.len() as u16);
     for (section, code) in seg.color_log {
@@ -242,7 +229,7 @@ fn write_pec(
     encode_stitches(out, m, &mut thumbs);
     let len = out.len() - block;
     if len > 0xFF_FFFF {
-        return Err(too_large("stitch block bytes", len as u64, 0xFF_FFFF));
+        return Err(SPEC.too_large("stitch block bytes", len as u64, 0xFF_FFFF));
     }
     out[block + 2..block + 5].copy_from_slice(&(len as u32).to_le_bytes()[..3]);
 
@@ -434,12 +421,7 @@ fn line(main: &mut [u8; ICON_LEN], block: &mut [u8; ICON_LEN], a: (i32, i32), b:
 /// section itself (and a version 5+ thread list) is not read.
 pub fn read_pes(r: impl Read) -> Result<Design, Error> {
     let bytes = read_all(r)?;
-    let truncated = |what, needed: usize| Error::Truncated {
-        format: SPEC.name,
-        what,
-        needed: needed as u64,
-        len: bytes.len() as u64,
-    };
+    let truncated = |what, needed: usize| SPEC.truncated(what, needed, bytes.len());
     if bytes.len() < 8 {
         return Err(truncated("signature", 8));
     }

@@ -1,6 +1,7 @@
 //! The sparse SPD solvers side by side on the systems we solve: the biharmonic stencil of the
 //! stroke field on a square grid. nalgebra-sparse in its own (natural) order, behind our
-//! nested dissection order, and faer with AMD (factor, and refactor with the same pattern).
+//! nested dissection order, and faer with AMD (factor, and refactor with the same pattern);
+//! then the numeric phase alone, ours against faer's.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use embroider_core::{NalgebraSpd, Point, SpdSolver, SymmetricBuilder, pt};
@@ -53,6 +54,19 @@ fn solvers(c: &mut Criterion) {
         let mut s = SpdSolver::new(&a).unwrap();
         g.bench_with_input(BenchmarkId::new("faer-amd-refactor", n), &a, |b, a| {
             b.iter(|| s.refactor(black_box(a)).unwrap())
+        });
+        // The numeric phase alone, ours (parallel over subtrees) against faer's, on the same
+        // symbolic analysis and stored values.
+        let mut vals = vec![0.0; s.stored_len()];
+        a.with_values(|k, v| {
+            vals[s.slots()[k]] += v;
+            v
+        });
+        g.bench_with_input(BenchmarkId::new("numeric-ours", n), &vals, |b, vals| {
+            b.iter(|| s.refactor_values(black_box(vals)).unwrap())
+        });
+        g.bench_with_input(BenchmarkId::new("numeric-faer", n), &vals, |b, vals| {
+            b.iter(|| s.refactor_values_with_faer(black_box(vals)).unwrap())
         });
     }
     g.finish();

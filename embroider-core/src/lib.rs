@@ -21,6 +21,7 @@
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 
 mod assign;
+mod cholesky;
 mod divergence;
 mod error;
 mod field;

@@ -5,9 +5,11 @@
 //! so). We measured it (docs/benchmarks.md): behind our geometric nested dissection ordering
 //! it is usable, but faer's supernodal Cholesky with AMD is 3 to 4 times faster on the
 //! biharmonic systems of the stroke field, and it separates the symbolic and numeric phases
-//! that the regulariser's slider needs. [`SpdSolver`] is faer; [`NalgebraSpd`] stays for the
-//! comparison.
+//! that the regulariser's slider needs. [`SpdSolver`] is faer's ordering, symbolic analysis
+//! and solves around our own numeric phase (`cholesky.rs`, faster on our many small
+//! supernodes and parallel); [`NalgebraSpd`] stays for the comparison.
 
+use crate::cholesky::{Supernodal, postordered};
 use crate::error::Error;
 use crate::geom::Point;
 use nalgebra::DMatrix;
@@ -205,26 +207,55 @@ impl NalgebraSpd {
     }
 }
 
-/// Neighbour lists of the matrix graph (off-diagonal entries), CSR.
-/// Neighbour lists (CSR) of the matrix graph.
+/// Neighbour lists (CSR) of the matrix graph: each node's off-diagonal neighbours, sorted,
+/// without repeats. Counting sorts, linear in the entries (a comparison sort of the pairs
+/// cost as much as the ordering itself).
 pub fn adjacency(m: &SymmetricBuilder) -> (Vec<usize>, Vec<u32>) {
-    let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(m.entries.len() * 2);
+    let n = m.n;
+    let mut start = vec![0usize; n + 1];
     for &(i, j, _) in &m.entries {
         if i != j {
-            pairs.push((i, j));
-            pairs.push((j, i));
+            start[i as usize + 1] += 1;
+            start[j as usize + 1] += 1;
         }
     }
-    pairs.sort_unstable();
-    pairs.dedup();
-    let mut start = vec![0usize; m.n + 1];
-    for &(i, _) in &pairs {
-        start[i as usize + 1] += 1;
-    }
-    for i in 0..m.n {
+    for i in 0..n {
         start[i + 1] += start[i];
     }
-    (start, pairs.into_iter().map(|(_, j)| j).collect())
+    // Bucket by the neighbour first, then by the node: the second pass leaves every list
+    // sorted, so repeats sit next to each other.
+    let mut by_nbr = vec![(0u32, 0u32); start[n]];
+    let mut fill = start.clone();
+    for &(i, j, _) in &m.entries {
+        if i != j {
+            by_nbr[fill[j as usize]] = (i, j);
+            fill[j as usize] += 1;
+            by_nbr[fill[i as usize]] = (j, i);
+            fill[i as usize] += 1;
+        }
+    }
+    let mut nbr = vec![0u32; start[n]];
+    fill.copy_from_slice(&start);
+    for &(node, other) in &by_nbr {
+        nbr[fill[node as usize]] = other;
+        fill[node as usize] += 1;
+    }
+    // Drop repeats in place.
+    let mut out_start = vec![0usize; n + 1];
+    let mut w = 0;
+    for v in 0..n {
+        let mut last = u32::MAX;
+        for k in start[v]..start[v + 1] {
+            if nbr[k] != last {
+                last = nbr[k];
+                nbr[w] = last;
+                w += 1;
+            }
+        }
+        out_start[v + 1] = w;
+    }
+    nbr.truncate(w);
+    (out_start, nbr)
 }
 
 /// A fill-reducing order (`order[new] = old`) by recursive coordinate bisection: split the
@@ -304,6 +335,7 @@ fn dissect(
 mod tests {
     use super::*;
     use crate::geom::pt;
+    use faer::sparse::linalg::cholesky::SymbolicCholeskyRaw;
 
     /// The 5-point Laplacian of an `m x m` grid plus a small diagonal shift.
     fn grid_system(m: usize) -> (SymmetricBuilder, Vec<Point>) {
@@ -381,6 +413,147 @@ mod tests {
         assert!(e.to_string().contains("not positive definite"));
         let e = SpdSolver::new(&a).unwrap_err();
         assert!(e.to_string().contains("not positive definite"));
+        // A large one, whose failing pivot sits in one of the subtrees factored in parallel.
+        let (mut big, _) = grid_system(90);
+        big.add(1234, 1234, -10.0);
+        let e = SpdSolver::new(&big).unwrap_err();
+        assert!(e.to_string().contains("not positive definite"));
+    }
+
+    /// A random sparse SPD matrix: `n` nodes, edges to a few random neighbours and to the
+    /// next node, weights in [-1, 1], and a diagonal dominating by `shift`.
+    fn random_spd(n: usize, extra: usize, seed: u64, shift: f64) -> SymmetricBuilder {
+        let mut state = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut a = SymmetricBuilder::new(n);
+        let mut diag = vec![shift; n];
+        let mut edge = |a: &mut SymmetricBuilder, i: usize, j: usize, w: f64| {
+            a.add(i.max(j), i.min(j), w);
+            diag[i] += w.abs();
+            diag[j] += w.abs();
+        };
+        for i in 0..n {
+            if i + 1 < n {
+                edge(&mut a, i, i + 1, -1.0);
+            }
+            for _ in 0..extra {
+                let j = (next() % n as u64) as usize;
+                if j != i {
+                    let w = (next() % 2001) as f64 / 1000.0 - 1.0;
+                    edge(&mut a, i, j, w);
+                }
+            }
+        }
+        for (i, d) in diag.into_iter().enumerate() {
+            a.add(i, i, d);
+        }
+        a
+    }
+
+    fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Our numeric phase gives faer's factor, value for value, on supernodes of every size
+    /// (the grids and the denser random matrices exercise the dense-product updates).
+    #[test]
+    fn numeric_phase_matches_faer() {
+        let mut cases: Vec<SymmetricBuilder> = vec![grid_system(3).0, grid_system(60).0];
+        for (k, &(n, extra)) in [(2, 1), (17, 2), (300, 1), (1000, 3), (2500, 6)]
+            .iter()
+            .enumerate()
+        {
+            cases.push(random_spd(n, extra, k as u64, 0.1));
+        }
+        for a in &cases {
+            let mut f = SpdSolver::new(a).unwrap();
+            assert!(f.numeric.is_some() || a.dim() < 4, "n = {}", a.dim());
+            let mut ours = f.l_values.clone();
+            let mut vals = vec![0.0; f.stored_len()];
+            for (k, &(_, _, v)) in a.entries.iter().enumerate() {
+                vals[f.slots()[k]] += v;
+            }
+            f.faer_factor(&vals).unwrap();
+            // faer leaves scratch in the strict upper part of the diagonal blocks, which no
+            // solve reads: compare the lower parts.
+            if let SymbolicCholeskyRaw::Supernodal(r) = f.symbolic.raw() {
+                for s in 0..r.n_supernodes() {
+                    let nc = r.supernode_end()[s] - r.supernode_begin()[s];
+                    let nr = nc + r.col_ptr_for_row_idx()[s + 1] - r.col_ptr_for_row_idx()[s];
+                    for c in 0..nc {
+                        for row in 0..c {
+                            let k = r.col_ptr_for_val()[s] + c * nr + row;
+                            ours[k] = 0.0;
+                            f.l_values[k] = 0.0;
+                        }
+                    }
+                }
+            }
+            let scale = f.l_values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let d = max_diff(&ours, &f.l_values);
+            assert!(d <= 1e-12 * scale, "n = {}: differs by {d}", a.dim());
+        }
+    }
+
+    /// The factor is bit-identical whatever the number of threads.
+    #[test]
+    fn factor_does_not_depend_on_threads() {
+        let a = grid_system(90).0;
+        let b: Vec<f64> = (0..a.dim()).map(|i| (i % 11) as f64 - 5.0).collect();
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    let f = SpdSolver::new(&a).unwrap();
+                    (f.l_values.clone(), f.solve(&b))
+                })
+        };
+        let one = run(1);
+        for threads in [2, 3, 4] {
+            let other = run(threads);
+            assert!(
+                one.0
+                    .iter()
+                    .zip(&other.0)
+                    .all(|(p, q)| p.to_bits() == q.to_bits())
+            );
+            assert!(
+                one.1
+                    .iter()
+                    .zip(&other.1)
+                    .all(|(p, q)| p.to_bits() == q.to_bits())
+            );
+        }
+    }
+
+    #[test]
+    fn adjacency_lists_sorted_neighbours_once() {
+        let a = random_spd(400, 3, 9, 0.1);
+        let (start, nbr) = adjacency(&a);
+        let mut naive = vec![Vec::new(); a.dim()];
+        for &(i, j, _) in &a.entries {
+            if i != j {
+                naive[i as usize].push(j);
+                naive[j as usize].push(i);
+            }
+        }
+        for (v, list) in naive.iter_mut().enumerate() {
+            list.sort_unstable();
+            list.dedup();
+            assert_eq!(&nbr[start[v]..start[v + 1]], &list[..], "node {v}");
+        }
     }
 
     #[test]
@@ -392,13 +565,17 @@ mod tests {
     }
 }
 
-/// A sparse Cholesky factorisation `P A P^T = L L^T` by faer: approximate minimum degree
-/// ordering, supernodal numeric phase, run sequentially so results do not depend on the
-/// thread count. The symbolic phase is kept, so a matrix with the same entries and new
-/// values is refactored without redoing it (the regulariser's slider, paper section 3.4).
+/// A sparse Cholesky factorisation `P A P^T = L L^T`: faer's approximate minimum degree
+/// ordering (or one given), faer's supernodal symbolic analysis and triangular solves, and
+/// our numeric phase ([`crate::cholesky`]), which factors independent subtrees on the rayon
+/// pool's threads and gives the same bits for any number of them. The symbolic phase is
+/// kept, so a matrix with the same entries and new values is refactored without redoing it
+/// (the regulariser's slider, paper section 3.4).
 #[derive(Debug)]
 pub struct SpdSolver {
     symbolic: faer::sparse::linalg::cholesky::SymbolicCholesky<usize>,
+    /// Our numeric phase (see [`crate::cholesky`]); `None` for the simplicial case.
+    numeric: Option<Supernodal>,
     l_values: Vec<f64>,
     /// CSC (lower triangle) of A, to refactor with new values.
     col_ptr: Vec<usize>,
@@ -414,14 +591,16 @@ impl SpdSolver {
         SpdSolver::with_order(matrix, None)
     }
 
-    /// Symbolic and numeric factorisation; `order[new] = old` replaces AMD when given.
+    /// Symbolic and numeric factorisation; `order[new] = old` replaces AMD when given (it is
+    /// followed by a postorder of its elimination tree, which changes neither fill nor work).
     pub fn with_order(
         matrix: &SymmetricBuilder,
         order: Option<&[usize]>,
     ) -> Result<SpdSolver, Error> {
         use faer::sparse::SymbolicSparseColMatRef;
         use faer::sparse::linalg::cholesky::{
-            CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky,
+            CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
+            factorize_symbolic_cholesky,
         };
         let n = matrix.n;
         // Lower-triangle CSC: entries (row >= col), sorted by (col, row), duplicates summed.
@@ -473,11 +652,12 @@ impl SpdSolver {
         let ord = match order {
             None => SymmetricOrdering::Amd,
             Some(o) => {
+                let o = postordered(o, &col_ptr, &row_idx);
                 let mut inv = vec![0usize; n];
                 for (new, &old) in o.iter().enumerate() {
                     inv[old] = new;
                 }
-                perm_storage = (o.to_vec(), inv);
+                perm_storage = (o, inv);
                 SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
                     &perm_storage.0,
                     &perm_storage.1,
@@ -501,8 +681,20 @@ impl SpdSolver {
         .map_err(|_| Error::Solver {
             reason: "out of memory in the symbolic factorisation",
         })?;
+        // faer keeps tiny systems simplicial whatever the threshold; those are refactored by
+        // faer itself.
+        let numeric = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(raw) => Some(Supernodal::new(
+                raw,
+                symbolic.perm().map(|p| p.arrays().1),
+                &col_ptr,
+                &row_idx,
+            )?),
+            SymbolicCholeskyRaw::Simplicial(_) => None,
+        };
         let mut s = SpdSolver {
             l_values: vec![0.0; symbolic.len_val()],
+            numeric,
             symbolic,
             col_ptr,
             row_idx,
@@ -543,9 +735,6 @@ impl SpdSolver {
     /// Numeric refactorisation from the stored values directly (see [`SpdSolver::slots`]):
     /// the cheapest slider move, with no builder to copy.
     pub fn refactor_values(&mut self, vals: &[f64]) -> Result<(), Error> {
-        use faer::dyn_stack::{MemBuffer, MemStack};
-        use faer::sparse::SparseColMatRef;
-        use faer::sparse::SymbolicSparseColMatRef;
         if vals.len() != self.row_idx.len() {
             return Err(Error::Solver {
                 reason: "refactor needs the same sparsity pattern as the first factorisation",
@@ -556,6 +745,29 @@ impl SpdSolver {
                 reason: "the system has a non-finite coefficient",
             });
         }
+        if let Some(numeric) = &self.numeric {
+            return numeric.factor(vals, &mut self.l_values);
+        }
+        self.faer_factor(vals)
+    }
+
+    /// [`SpdSolver::refactor_values`] through faer's own (sequential) numeric phase instead
+    /// of ours: the same factor up to rounding. Kept for the comparison in
+    /// `benches/benches/sparse.rs`.
+    pub fn refactor_values_with_faer(&mut self, vals: &[f64]) -> Result<(), Error> {
+        if vals.len() != self.row_idx.len() {
+            return Err(Error::Solver {
+                reason: "refactor needs the same sparsity pattern as the first factorisation",
+            });
+        }
+        self.faer_factor(vals)
+    }
+
+    /// faer's own numeric phase.
+    fn faer_factor(&mut self, vals: &[f64]) -> Result<(), Error> {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::sparse::SparseColMatRef;
+        use faer::sparse::SymbolicSparseColMatRef;
         let sym = SymbolicSparseColMatRef::new_checked(
             self.n,
             self.n,

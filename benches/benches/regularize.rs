@@ -12,7 +12,7 @@ fn regularize(c: &mut Criterion) {
     let params = RegularizeParams::default();
     let mut g = c.benchmark_group("regularize");
     g.sample_size(10);
-    for vertices in [5_000usize, 20_000, 80_000, 250_000] {
+    for vertices in [5_000usize, 20_000, 80_000, 250_000, 500_000] {
         let (region, lines) = regularizer_instance(vertices, 3);
         let probe = Regularizer::new(&region, &lines, &v, &a, &params).unwrap();
         let unknowns = probe.unknowns();

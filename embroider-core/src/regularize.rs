@@ -27,7 +27,7 @@ use crate::error::{Error, require_positive, require_range};
 use crate::field::{DensityField, DirectionField};
 use crate::geom::{Point, Polyline, Vector, perp};
 use crate::region::Region;
-use crate::sparse::{SpdSolver, SymmetricBuilder};
+use crate::sparse::{SpdSolver, SymmetricBuilder, adjacency, nested_dissection};
 use crate::triangulate::{LineTriangulation, triangulate_lines};
 
 /// The four weights of Eq. (2).
@@ -362,7 +362,21 @@ impl Regularizer {
             params.weights.reg,
         ];
         let wb = raw.with_values(|k, v| v * ws[term_of_entry[k] as usize]);
-        me.solver = SpdSolver::new(&wb)?;
+        // Nested dissection on the vertex positions rather than faer's AMD: measured, it
+        // leaves more fill at 20k vertices but less work from 80k on, and its balanced
+        // elimination tree is what lets the numeric phase use both cores (docs/benchmarks.md).
+        let mut coords = vec![Point::origin(); me.n_unknowns];
+        for (v, d) in me.dofs.iter().enumerate() {
+            match *d {
+                Dof::Free(u) => {
+                    coords[u as usize] = me.flat[v];
+                    coords[u as usize + 1] = me.flat[v];
+                }
+                Dof::Along(u, _, _) => coords[u as usize] = me.flat[v],
+            }
+        }
+        let order = nested_dissection(&coords, &adjacency(&wb));
+        me.solver = SpdSolver::with_order(&wb, Some(&order))?;
         let slots = me.solver.slots();
         let mut term_values: [Vec<f64>; 4] = Default::default();
         for tv in term_values.iter_mut() {

@@ -355,13 +355,6 @@ impl Regularizer {
         };
         me.build_rows(b, l);
         let (raw, term_of_entry) = me.assemble();
-        let ws = [
-            params.weights.den,
-            params.weights.dir,
-            params.weights.stretch,
-            params.weights.reg,
-        ];
-        let wb = raw.with_values(|k, v| v * ws[term_of_entry[k] as usize]);
         // Nested dissection on the vertex positions rather than faer's AMD: measured, it
         // leaves more fill at 20k vertices but less work from 80k on, and its balanced
         // elimination tree is what lets the numeric phase use both cores (docs/benchmarks.md).
@@ -375,19 +368,27 @@ impl Regularizer {
                 Dof::Along(u, _, _) => coords[u as usize] = me.flat[v],
             }
         }
-        let order = nested_dissection(&coords, &adjacency(&wb));
-        me.solver = SpdSolver::with_order(&wb, Some(&order))?;
-        let slots = me.solver.slots();
-        let mut term_values: [Vec<f64>; 4] = Default::default();
-        for tv in term_values.iter_mut() {
-            *tv = vec![0.0; me.solver.stored_len()];
-        }
-        raw.with_values(|k, v| {
-            term_values[term_of_entry[k] as usize][slots[k]] += v;
-            v
-        });
-        me.term_values = term_values;
-        me.rest_terms = me.energy(&me.flat);
+        // Symbolic phase on the pattern; the values are summed per term over the solver's
+        // stored entries, and the first factorisation is the same weighted sum as a slider
+        // move (no weighted copy of the assembled triplets). The unmoved lines' energy needs
+        // none of it and is computed meanwhile on the other thread.
+        let factor = || -> Result<(SpdSolver, [Vec<f64>; 4]), Error> {
+            let order = nested_dissection(&coords, &adjacency(&raw));
+            let mut solver = SpdSolver::analyse(&raw, Some(&order))?;
+            let slots = solver.slots();
+            let mut term_values: [Vec<f64>; 4] = Default::default();
+            for tv in term_values.iter_mut() {
+                *tv = vec![0.0; solver.stored_len()];
+            }
+            for (k, v) in raw.values().enumerate() {
+                term_values[term_of_entry[k] as usize][slots[k]] += v;
+            }
+            solver.refactor_values(&weighted_sum(&params.weights, &term_values))?;
+            Ok((solver, term_values))
+        };
+        let (factored, rest_terms) = rayon::join(factor, || me.energy(&me.flat));
+        (me.solver, me.term_values) = factored?;
+        me.rest_terms = rest_terms;
         Ok(me)
     }
 
@@ -561,15 +562,8 @@ impl Regularizer {
     /// New weights, same sparsity: a numeric refactorisation only (the slider).
     pub fn set_weights(&mut self, weights: &Weights) -> Result<(), Error> {
         weights.validate()?;
-        let ws = [weights.den, weights.dir, weights.stretch, weights.reg];
-        let n = self.solver.stored_len();
-        let mut vals = vec![0.0; n];
-        for (w, tv) in ws.iter().zip(&self.term_values) {
-            for (v, t) in vals.iter_mut().zip(tv) {
-                *v += w * t;
-            }
-        }
-        self.solver.refactor_values(&vals)?;
+        self.solver
+            .refactor_values(&weighted_sum(weights, &self.term_values))?;
         self.weights = *weights;
         Ok(())
     }
@@ -605,6 +599,18 @@ impl Regularizer {
         e.total = w.den * e.den + w.dir * e.dir + w.stretch * e.stretch + w.reg * e.reg;
         e
     }
+}
+
+/// The stored values of the weighted normal equations: `sum over terms of w_term * values`.
+fn weighted_sum(weights: &Weights, term_values: &[Vec<f64>; 4]) -> Vec<f64> {
+    let ws = [weights.den, weights.dir, weights.stretch, weights.reg];
+    let mut vals = vec![0.0; term_values[0].len()];
+    for (w, tv) in ws.iter().zip(term_values) {
+        for (v, t) in vals.iter_mut().zip(tv) {
+            *v += w * t;
+        }
+    }
+    vals
 }
 
 /// One-shot: regularise `lines` over `region` with `params`.

@@ -64,6 +64,11 @@ impl SymmetricBuilder {
         }
     }
 
+    /// The values of the `add` calls, in call order (see [`SpdSolver::slots`]).
+    pub fn values(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.entries.iter().map(|e| e.2)
+    }
+
     /// Number of `add` calls recorded (entries before summing duplicates).
     pub fn entries_len(&self) -> usize {
         self.entries.len()
@@ -326,9 +331,30 @@ fn dissect(
     }
     left[..keep.len()].copy_from_slice(&keep);
     let kept = keep.len();
-    dissect(&mut left[..kept], coords, adj, stamp, counter, order);
-    dissect(right, coords, adj, stamp, counter, order);
+    let left = &mut left[..kept];
+    if nodes_len_is_large(kept + right.len(), stamp.len()) {
+        // The two halves on two threads. Each gets fresh marks: a half only ever compares
+        // its nodes' neighbours against its own newest mark, so the order is exactly the
+        // sequential one.
+        let fresh = |part: &mut [usize]| {
+            let (mut st, mut c, mut o) = (vec![0u32; stamp.len()], 0u32, Vec::new());
+            dissect(part, coords, adj, &mut st, &mut c, &mut o);
+            o
+        };
+        let (mut a, mut b) = rayon::join(|| fresh(left), || fresh(right));
+        order.append(&mut a);
+        order.append(&mut b);
+    } else {
+        dissect(left, coords, adj, stamp, counter, order);
+        dissect(right, coords, adj, stamp, counter, order);
+    }
     order.extend_from_slice(&sep);
+}
+
+/// Whether a part of `len` of the `n` nodes is split on two threads: the top three levels
+/// only, so the fresh mark arrays stay a few times `n`.
+fn nodes_len_is_large(len: usize, n: usize) -> bool {
+    len >= 4_096 && len * 8 >= n
 }
 
 #[cfg(test)]
@@ -556,6 +582,23 @@ mod tests {
         }
     }
 
+    /// The halves split on threads give the sequential order.
+    #[test]
+    fn nested_dissection_does_not_depend_on_threads() {
+        let (a, coords) = grid_system(150);
+        let adj = adjacency(&a);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| nested_dissection(&coords, &adj))
+        };
+        let one = run(1);
+        assert_eq!(one, run(2));
+        assert_eq!(one, run(4));
+    }
+
     #[test]
     fn order_is_a_permutation() {
         let (a, coords) = grid_system(30);
@@ -594,6 +637,18 @@ impl SpdSolver {
     /// Symbolic and numeric factorisation; `order[new] = old` replaces AMD when given (it is
     /// followed by a postorder of its elimination tree, which changes neither fill nor work).
     pub fn with_order(
+        matrix: &SymmetricBuilder,
+        order: Option<&[usize]>,
+    ) -> Result<SpdSolver, Error> {
+        let mut s = SpdSolver::analyse(matrix, order)?;
+        s.refactor(matrix)?;
+        Ok(s)
+    }
+
+    /// The symbolic phase only (the pattern of `matrix`; its values are not read): the
+    /// solver holds no factor until [`SpdSolver::refactor_values`] or
+    /// [`SpdSolver::refactor`] succeeds.
+    pub(crate) fn analyse(
         matrix: &SymmetricBuilder,
         order: Option<&[usize]>,
     ) -> Result<SpdSolver, Error> {
@@ -692,7 +747,7 @@ impl SpdSolver {
             )?),
             SymbolicCholeskyRaw::Simplicial(_) => None,
         };
-        let mut s = SpdSolver {
+        let s = SpdSolver {
             l_values: vec![0.0; symbolic.len_val()],
             numeric,
             symbolic,
@@ -701,7 +756,6 @@ impl SpdSolver {
             slot,
             n,
         };
-        s.refactor(matrix)?;
         Ok(s)
     }
 

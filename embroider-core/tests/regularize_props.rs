@@ -37,6 +37,15 @@ proptest! {
         }
         let again = Regularizer::new(&region, &lines, &flow, &flow, &params).unwrap().solve();
         prop_assert_eq!(&out.lines, &again.lines);
+        // The factorisation runs on the rayon pool: the same bits with one thread or four.
+        for threads in [1, 4] {
+            let other = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| Regularizer::new(&region, &lines, &flow, &flow, &params).unwrap().solve());
+            prop_assert_eq!(&out.lines, &other.lines);
+        }
     }
 
     #[test]

@@ -43,6 +43,11 @@ enum Plan {
 /// microsecond, which is a few thousand multiply-adds.
 const MIN_TASK_WORK: f64 = 200_000.0;
 
+/// The schedule is cut off this many levels down (the rest of a subtree runs in one task):
+/// an elimination tree shaped like a caterpillar (a long chain with a leaf on every link)
+/// would otherwise nest one level per link, and the plan and its execution recurse.
+const MAX_PLAN_DEPTH: usize = 24;
+
 /// Updates with at least this many multiply-adds go through faer's dense product (runtime
 /// SIMD dispatch) instead of the plain loops.
 const DENSE_UPDATE_WORK: usize = 4_096;
@@ -531,15 +536,15 @@ impl<'a> Planner<'a> {
         if !self.postorder || ns == 0 {
             return Plan::Seq(0..ns);
         }
-        self.forest(&self.roots)
+        self.forest(&self.roots, 0)
     }
 
-    /// The plan of consecutive sibling subtrees `roots`.
-    fn forest(&self, roots: &[usize]) -> Plan {
+    /// The plan of consecutive sibling subtrees `roots`, `depth` levels down.
+    fn forest(&self, roots: &[usize], depth: usize) -> Plan {
         let lo = self.first[roots[0]];
         let hi = roots[roots.len() - 1] + 1;
         let total: f64 = roots.iter().map(|&r| self.subtree[r]).sum();
-        if total < MIN_TASK_WORK {
+        if total < MIN_TASK_WORK || depth >= MAX_PLAN_DEPTH {
             return Plan::Seq(lo..hi);
         }
         if let [top] = roots {
@@ -550,7 +555,7 @@ impl<'a> Planner<'a> {
             if self.children[q].is_empty() {
                 return Plan::Seq(lo..hi);
             }
-            return Plan::Then(Box::new(self.forest(&self.children[q])), q..hi);
+            return Plan::Then(Box::new(self.forest(&self.children[q], depth + 1)), q..hi);
         }
         // Split the siblings where the two sides' work is most even.
         let mut best = (f64::INFINITY, 1);
@@ -564,8 +569,8 @@ impl<'a> Planner<'a> {
         }
         let (a, b) = roots.split_at(best.1);
         Plan::Fork(
-            Box::new(self.forest(a)),
-            Box::new(self.forest(b)),
+            Box::new(self.forest(a, depth + 1)),
+            Box::new(self.forest(b, depth + 1)),
             self.first[b[0]],
         )
     }
@@ -659,4 +664,70 @@ pub(crate) fn postordered(order: &[usize], col_ptr: &[usize], row_idx: &[usize])
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn depth(p: &Plan) -> usize {
+        match p {
+            Plan::Seq(_) => 1,
+            Plan::Fork(a, b, _) => 1 + depth(a).max(depth(b)),
+            Plan::Then(a, _) => 1 + depth(a),
+        }
+    }
+
+    /// Postorder of a caterpillar: leaf 0, link 0, leaf 1, link 1, ...; link i's children
+    /// are link i - 1 and leaf i.
+    fn caterpillar(links: usize, work: f64) -> (Vec<usize>, Vec<f64>) {
+        let mut parent = vec![usize::MAX; 2 * links];
+        for i in 0..links {
+            parent[2 * i] = 2 * i + 1;
+            if i + 1 < links {
+                parent[2 * i + 1] = 2 * i + 3;
+            }
+        }
+        (parent, vec![work; 2 * links])
+    }
+
+    #[test]
+    fn caterpillar_plans_stay_shallow() {
+        let (parent, work) = caterpillar(200_000, 1e5);
+        let plan = std::thread::Builder::new()
+            .stack_size(128 * 1024)
+            .spawn(move || {
+                let plan = Planner::new(&parent, &work).plan();
+                depth(&plan)
+            })
+            .unwrap()
+            .join()
+            .expect("planning overflowed a 128 KiB stack");
+        assert!(plan <= MAX_PLAN_DEPTH + 1, "depth {plan}");
+    }
+
+    /// A balanced tree is split down to the task size.
+    #[test]
+    fn balanced_trees_are_split() {
+        // A complete binary tree of 2^12 - 1 nodes in postorder.
+        fn build(parent: &mut Vec<usize>, levels: u32) -> usize {
+            if levels == 0 {
+                parent.push(usize::MAX);
+                return parent.len() - 1;
+            }
+            let a = build(parent, levels - 1);
+            let b = build(parent, levels - 1);
+            parent.push(usize::MAX);
+            let me = parent.len() - 1;
+            parent[a] = me;
+            parent[b] = me;
+            me
+        }
+        let mut parent = Vec::new();
+        build(&mut parent, 11);
+        let work = vec![1e4; parent.len()];
+        let plan = Planner::new(&parent, &work).plan();
+        assert!(matches!(plan, Plan::Then(..)));
+        assert!(depth(&plan) >= 6, "depth {}", depth(&plan));
+    }
 }

@@ -582,6 +582,44 @@ mod tests {
         }
     }
 
+    /// A long chain with a leaf on every link, in a given order, goes through the whole
+    /// solver (postorder, symbolic phase, schedule, factor, solve) on a small stack: nothing
+    /// recurses once per node. (The schedule's own bound is tested in `cholesky`.)
+    #[test]
+    fn long_chains_need_no_deep_recursion() {
+        let m = 150_000;
+        let mut a = SymmetricBuilder::new(2 * m);
+        for i in 0..m {
+            a.add(i, i, 4.0);
+            a.add(m + i, m + i, 2.0);
+            a.add(m + i, i, -1.0);
+            if i + 1 < m {
+                a.add(i + 1, i, -1.0);
+            }
+        }
+        let b = vec![1.0; 2 * m];
+        let std::thread::Result::Ok(x) = std::thread::Builder::new()
+            .stack_size(256 * 1024)
+            .spawn(move || {
+                // Leaf, link, leaf, link...: each link's children are the previous link
+                // and its leaf.
+                let order: Vec<usize> = (0..m).flat_map(|i| [m + i, i]).collect();
+                let s = SpdSolver::with_order(&a, Some(&order)).unwrap();
+                let x = s.solve(&b);
+                (residual_of(&a, &x, &b), x.len())
+            })
+            .unwrap()
+            .join()
+        else {
+            panic!("the factorisation overflowed a 256 KiB stack");
+        };
+        assert!(x.0 < 1e-9, "residual {}", x.0);
+    }
+
+    fn residual_of(a: &SymmetricBuilder, x: &[f64], b: &[f64]) -> f64 {
+        max_diff(&a.mul_vec(x), b)
+    }
+
     /// The halves split on threads give the sequential order.
     #[test]
     fn nested_dissection_does_not_depend_on_threads() {

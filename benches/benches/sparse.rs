@@ -58,10 +58,9 @@ fn solvers(c: &mut Criterion) {
         // The numeric phase alone, ours (parallel over subtrees) against faer's, on the same
         // symbolic analysis and stored values.
         let mut vals = vec![0.0; s.stored_len()];
-        a.with_values(|k, v| {
+        for (k, v) in a.values().enumerate() {
             vals[s.slots()[k]] += v;
-            v
-        });
+        }
         g.bench_with_input(BenchmarkId::new("numeric-ours", n), &vals, |b, vals| {
             b.iter(|| s.refactor_values(black_box(vals)).unwrap())
         });

@@ -74,20 +74,6 @@ impl SymmetricBuilder {
         self.entries.len()
     }
 
-    /// A copy with the same entries, in the same order, and values `f(entry, value)`: the same
-    /// sparsity pattern for [`SpdSolver::refactor`], with new values.
-    pub fn with_values(&self, mut f: impl FnMut(usize, f64) -> f64) -> SymmetricBuilder {
-        SymmetricBuilder {
-            n: self.n,
-            entries: self
-                .entries
-                .iter()
-                .enumerate()
-                .map(|(k, &(i, j, v))| (i, j, f(k, v)))
-                .collect(),
-        }
-    }
-
     /// Matrix-vector product, for residual checks and tests.
     pub fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
         let mut y = vec![0.0; self.n];
@@ -827,16 +813,7 @@ impl SpdSolver {
     /// Numeric refactorisation from the stored values directly (see [`SpdSolver::slots`]):
     /// the cheapest slider move, with no builder to copy.
     pub fn refactor_values(&mut self, vals: &[f64]) -> Result<(), Error> {
-        if vals.len() != self.row_idx.len() {
-            return Err(Error::Solver {
-                reason: "refactor needs the same sparsity pattern as the first factorisation",
-            });
-        }
-        if vals.iter().any(|v| !v.is_finite()) {
-            return Err(Error::Solver {
-                reason: "the system has a non-finite coefficient",
-            });
-        }
+        self.check_values(vals)?;
         if let Some(numeric) = &self.numeric {
             return numeric.factor(vals, &mut self.l_values);
         }
@@ -847,12 +824,23 @@ impl SpdSolver {
     /// of ours: the same factor up to rounding. Kept for the comparison in
     /// `benches/benches/sparse.rs`.
     pub fn refactor_values_with_faer(&mut self, vals: &[f64]) -> Result<(), Error> {
+        self.check_values(vals)?;
+        self.faer_factor(vals)
+    }
+
+    /// `vals` fits the stored pattern and is finite.
+    fn check_values(&self, vals: &[f64]) -> Result<(), Error> {
         if vals.len() != self.row_idx.len() {
             return Err(Error::Solver {
                 reason: "refactor needs the same sparsity pattern as the first factorisation",
             });
         }
-        self.faer_factor(vals)
+        if vals.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Solver {
+                reason: "the system has a non-finite coefficient",
+            });
+        }
+        Ok(())
     }
 
     /// faer's own numeric phase.

@@ -10,7 +10,16 @@ use embroider_core::{
 use proptest::prelude::*;
 
 fn lines_of(region: &Region, flow: &common::Flow) -> Vec<Vec<Point>> {
-    streamlines(region, flow, flow, &EngineParams::default())
+    traced(region, flow, flow)
+}
+
+/// The engine's streamlines (default parameters) as point lists.
+fn traced<V, A>(region: &Region, v: &V, a: &A) -> Vec<Vec<Point>>
+where
+    V: DirectionField + ?Sized,
+    A: embroider_core::DensityField + ?Sized,
+{
+    streamlines(region, v, a, &EngineParams::default())
         .unwrap()
         .lines
         .into_iter()
@@ -88,25 +97,25 @@ fn errors(reg: &Regularizer, lines: &[Vec<Point>], field: &dyn DirectionField) -
     (spacing, ang / len)
 }
 
-#[test]
-fn the_slider_trades_density_against_direction() {
-    // Horizontal flow, density rising along it: new lines start in the middle of the
-    // region and their neighbours must bend around them to even the spacing.
-    let region = Region::new(vec![
+/// The 60 x 30 mm rectangle of the behaviour tests.
+fn rect_60x30() -> Region {
+    Region::new(vec![
         pt(0.0, 0.0),
         pt(60.0, 0.0),
         pt(60.0, 30.0),
         pt(0.0, 30.0),
     ])
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn the_slider_trades_density_against_direction() {
+    // Horizontal flow, density rising along it: new lines start in the middle of the
+    // region and their neighbours must bend around them to even the spacing.
+    let region = rect_60x30();
     let v = |_: Point| Some(Vector::new(1.0, 0.0));
     let a = |p: Point| Some(0.4 + 0.03 * p.x);
-    let lines: Vec<Vec<Point>> = streamlines(&region, &v, &a, &EngineParams::default())
-        .unwrap()
-        .lines
-        .into_iter()
-        .map(|l| l.points)
-        .collect();
+    let lines = traced(&region, &v, &a);
     let mut reg = Regularizer::new(&region, &lines, &v, &a, &RegularizeParams::default()).unwrap();
     let (s_rest, d_rest) = errors(&reg, reg.rest_lines(), &v);
     let mut last: Option<(f64, f64)> = None;
@@ -139,21 +148,10 @@ fn moving_across_only_changes_little() {
     // The default lets vertices move only across their line; the full two-unknown problem
     // must give nearly the same lines and energy (E_stretch at weight 100 already keeps
     // vertices from sliding along their line).
-    let region = Region::new(vec![
-        pt(0.0, 0.0),
-        pt(60.0, 0.0),
-        pt(60.0, 30.0),
-        pt(0.0, 30.0),
-    ])
-    .unwrap();
+    let region = rect_60x30();
     let v = |p: Point| Some(Vector::new(1.0, 0.1 * (p.x * 0.1).sin()).normalize());
     let a = |p: Point| Some(0.4 + 0.03 * p.x);
-    let lines: Vec<Vec<Point>> = streamlines(&region, &v, &a, &EngineParams::default())
-        .unwrap()
-        .lines
-        .into_iter()
-        .map(|l| l.points)
-        .collect();
+    let lines = traced(&region, &v, &a);
     for t in [1.0 / 6.0, 0.5, 5.0 / 6.0] {
         let base = RegularizeParams {
             weights: Weights::from_trade_off(t),

@@ -157,3 +157,20 @@ pub enum Error {
         reason: String,
     },
 }
+
+/// `Err(NonFiniteVertex)` for the first vertex of `points` (line `line`) that is NaN or
+/// infinite.
+pub(crate) fn check_finite(line: usize, points: &[embroider_core::Point]) -> Result<(), Error> {
+    match points
+        .iter()
+        .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+    {
+        Some(index) => Err(Error::NonFiniteVertex {
+            line,
+            index,
+            x: points[index].x,
+            y: points[index].y,
+        }),
+        None => Ok(()),
+    }
+}

@@ -12,6 +12,7 @@ use embroider_core::{
 };
 
 use crate::Error;
+use crate::error::check_finite;
 
 /// Parameters of [`join_lines`].
 #[derive(Debug, Clone, PartialEq)]
@@ -146,15 +147,10 @@ where
     A: DensityField + ?Sized,
 {
     params.validate()?;
-    check_finite(lines)?;
-    let tri = triangulate(lines, params.merge_tolerance_mm)?;
-    join_lines_with(region, lines, &tri, density, params)
-}
-
-/// The constrained Delaunay triangulation of the lines (core's, which takes the plain
-/// Delaunay shortcut when it applies).
-fn triangulate(lines: &[Vec<Point>], merge_tolerance: f64) -> Result<LineTriangulation, Error> {
-    Ok(triangulate_lines(lines, merge_tolerance)?)
+    check_finite_lines(lines)?;
+    // Core's constrained Delaunay triangulation (with its plain-Delaunay shortcut).
+    let tri = triangulate_lines(lines, params.merge_tolerance_mm)?;
+    join_checked(region, lines, &tri, density, params)
 }
 
 /// Like [`join_lines`], with a triangulation already computed on the same `lines` (for
@@ -171,8 +167,22 @@ where
     A: DensityField + ?Sized,
 {
     params.validate()?;
-    check_finite(lines)?;
+    check_finite_lines(lines)?;
     check_triangulation(lines, tri)?;
+    join_checked(region, lines, tri, density, params)
+}
+
+/// The join itself, on parameters and lines already checked and a triangulation of them.
+fn join_checked<A>(
+    region: &Region,
+    lines: &[Vec<Point>],
+    tri: &LineTriangulation,
+    density: &A,
+    params: &JoinParams,
+) -> Result<JoinedPath, Error>
+where
+    A: DensityField + ?Sized,
+{
     let pos: Vec<Point> = lines.iter().flatten().copied().collect();
     let n = pos.len();
     if n == 0 {
@@ -250,20 +260,11 @@ where
     Ok(path)
 }
 
-fn check_finite(lines: &[Vec<Point>]) -> Result<(), Error> {
-    for (l, line) in lines.iter().enumerate() {
-        for (k, p) in line.iter().enumerate() {
-            if !(p.x.is_finite() && p.y.is_finite()) {
-                return Err(Error::NonFiniteVertex {
-                    line: l,
-                    index: k,
-                    x: p.x,
-                    y: p.y,
-                });
-            }
-        }
-    }
-    Ok(())
+fn check_finite_lines(lines: &[Vec<Point>]) -> Result<(), Error> {
+    lines
+        .iter()
+        .enumerate()
+        .try_for_each(|(l, line)| check_finite(l, line))
 }
 
 fn check_triangulation(lines: &[Vec<Point>], tri: &LineTriangulation) -> Result<(), Error> {
@@ -627,7 +628,7 @@ mod tests {
             })
             .collect();
         assert_eq!(
-            triangulate(&lines, 1e-6).unwrap(),
+            triangulate_lines(&lines, 1e-6).unwrap(),
             triangulate_lines(&lines, 1e-6).unwrap()
         );
         // Long segments between close lines are not Delaunay edges: the fallback.
@@ -636,7 +637,7 @@ mod tests {
             (0..11).map(|i| pt(i as f64, 0.3)).collect(),
         ];
         assert_eq!(
-            triangulate(&lines, 1e-6).unwrap(),
+            triangulate_lines(&lines, 1e-6).unwrap(),
             triangulate_lines(&lines, 1e-6).unwrap()
         );
     }

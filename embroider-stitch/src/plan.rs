@@ -8,6 +8,7 @@
 use embroider_color::Thread;
 use embroider_core::{Point, require_positive, require_range};
 
+use crate::error::check_finite;
 use crate::{Command, Design, Error};
 
 /// Parameters of [`plan_stitches`].
@@ -93,16 +94,7 @@ impl PlanParams {
 /// and end at the far end of the locks, so the locks are sewn over once more.
 pub fn plan_stitches(path: &[Point], params: &PlanParams) -> Result<Vec<Point>, Error> {
     params.validate()?;
-    for (index, p) in path.iter().enumerate() {
-        if !(p.x.is_finite() && p.y.is_finite()) {
-            return Err(Error::NonFiniteVertex {
-                line: 0,
-                index,
-                x: p.x,
-                y: p.y,
-            });
-        }
-    }
+    check_finite(0, path)?;
     let mut clean: Vec<Point> = Vec::with_capacity(path.len());
     for &p in path {
         if clean.last().is_none_or(|q: &Point| (p - q).norm() > 1e-9) {
@@ -443,16 +435,7 @@ pub fn add_layer(
     let Some(&first) = needle_points.first() else {
         return Ok(());
     };
-    for (index, p) in needle_points.iter().enumerate() {
-        if !(p.x.is_finite() && p.y.is_finite()) {
-            return Err(Error::NonFiniteVertex {
-                line: 0,
-                index,
-                x: p.x,
-                y: p.y,
-            });
-        }
-    }
+    check_finite(0, needle_points)?;
     let counts = design.counts();
     let started = design.stitches.iter().any(|s| s.command == Command::Stitch);
     let mut continue_here = false;

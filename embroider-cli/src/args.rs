@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-use embroider_color::{Catalogue, read_palette_path};
+use embroider_color::{BUILTIN_CATALOGUES, Catalogue, read_palette_path};
 use embroider_stitch::{Palette, PipelineParams};
 
 /// A mistake in the command line: exit code 2.
@@ -76,8 +76,9 @@ pub struct ConvertArgs {
     /// Regulariser slider, 0 (direction) to 1 (density); default: the paper's weights (1/6).
     #[arg(long, allow_negative_numbers = true)]
     pub trade_off: Option<f64>,
-    /// Threads: brother, janome, exact (the image's colours), or a palette file (.gpl, .csv).
-    #[arg(long, default_value = "brother")]
+    /// Threads: a built-in chart (`embroider palettes` lists them), exact (the image's
+    /// colours), or a palette file (.gpl, .csv).
+    #[arg(long, default_value = embroider_stitch::DEFAULT_PALETTE)]
     pub palette: String,
     /// Most distinct threads in the design.
     #[arg(long, default_value_t = 10)]
@@ -165,9 +166,8 @@ impl ConvertArgs {
     /// error naming the option).
     pub fn params(&self) -> anyhow::Result<PipelineParams> {
         let palette = match self.palette.as_str() {
-            "brother" => Palette::Brother,
-            "janome" => Palette::Janome,
             "exact" => Palette::Exact,
+            name if Catalogue::builtin(name).is_some() => Palette::Builtin(name.to_owned()),
             path => Palette::Custom(read_palette(path)?),
         };
         let defaults = PipelineParams::default();
@@ -206,7 +206,8 @@ fn read_palette(path: &str) -> anyhow::Result<Catalogue> {
     let p = std::path::Path::new(path);
     if !p.exists() {
         return Err(usage(format!(
-            "{path}: --palette must be brother, janome, exact or an existing palette file"
+            "{path}: --palette must be a built-in chart ({}), exact or an existing palette file",
+            BUILTIN_CATALOGUES.join(", ")
         )));
     }
     // The palette errors name the file already.

@@ -209,10 +209,22 @@ fn summary(out: &PipelineOutput, formats: &[(PathBuf, Format)], extras: &Extras<
         r.counts.trims,
         r.timings.total_ms
     );
-    for t in &r.threads {
+    let thread = |i: usize| {
+        let t = &r.threads[i];
+        format!("{} {} {} {}", t.brand, t.code, t.name, t.hex)
+    };
+    for g in &r.regions {
+        let fg = g.foreground_thread.map_or_else(
+            || "one thread".to_owned(),
+            |f| format!("{} at {:.0} %", thread(f), 100.0 * g.foreground_share),
+        );
         println!(
-            "  thread {} {} {} {} (max dE00 {:.1})",
-            t.brand, t.code, t.name, t.hex, t.max_delta_e
+            "  {}: predicted dE00 {:.1} (p90 {:.1}); {} under {}",
+            g.label,
+            g.predicted_delta_e,
+            g.predicted_delta_e_p90,
+            thread(g.background_thread),
+            fg
         );
     }
     for p in formats
@@ -447,7 +459,7 @@ fn run_palettes(a: &PalettesArgs) -> anyhow::Result<()> {
     } else {
         for c in &catalogues {
             let brand = c.threads.first().map_or("", |t| t.brand.as_str());
-            println!("{:<14} {:>3} threads  {brand}", c.name, c.len());
+            println!("{:<18} {:>3} threads  {brand}", c.name, c.len());
         }
         println!("also: exact (the image's own colours) or a palette file (.gpl or .csv)");
     }

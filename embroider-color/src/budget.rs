@@ -21,6 +21,7 @@
 
 use crate::color::{Color, contrast_from_luminance};
 use crate::error::Error;
+use crate::look::{Menu, PreparedPalette, RegionLook};
 use crate::matching::{MatchParams, Matcher, best_pair_in};
 use crate::pca::RegionTone;
 use crate::threads::{Catalogue, Thread};
@@ -224,14 +225,7 @@ pub fn assign_threads(
         }
     }
     if used.len() <= params.max_threads {
-        return Ok(finish(
-            catalogue,
-            regions,
-            &own,
-            &own,
-            unconstrained,
-            unconstrained,
-        ));
+        return Ok(finish(catalogue, &own, &own, unconstrained, unconstrained));
     }
 
     // 2. Candidate pool and per-region cost tables over it.
@@ -278,13 +272,46 @@ pub fn assign_threads(
         w,
     };
 
-    // 3. Greedy drop from U (as pool positions).
-    let mut set: Vec<usize> = used
+    // 3 and 4. Greedy drop from U (as pool positions), then swaps.
+    let set: Vec<usize> = used
         .iter()
         .map(|t| pool.binary_search(t).unwrap_or(0))
         .collect();
+    let (costs, current) = local_search(&problem, set, pool.len(), params);
+
+    let chosen: Vec<(usize, Option<usize>, f64)> = costs
+        .iter()
+        .map(|c| (pool[c.bg], c.fg.map(|f| pool[f]), c.energy))
+        .collect();
+    Ok(finish(catalogue, &chosen, &own, current, unconstrained))
+}
+
+/// What the budget search needs of a cost model: per region, the best choice within a set
+/// of pool positions, and the best after adding one position to a set.
+trait Costs {
+    fn weight(&self, r: usize) -> f64;
+    fn regions(&self) -> usize;
+    /// The best choice for region `r` using only the pool positions in `set` (sorted).
+    fn best(&self, r: usize, set: &[usize]) -> Choice;
+    /// Region `r`'s choice after adding `inn` to a set `rest` whose best is `cur`
+    /// (`cur` uses no thread outside `rest`).
+    fn improve_with(&self, r: usize, cur: Choice, inn: usize, rest: &[usize]) -> Choice;
+}
+
+/// Steps 3 and 4 of the module docs on pool positions: greedy drop from `set` down to
+/// `params.max_threads`, then the best improving swap with a pool position, repeated.
+/// Returns every region's choice and the weighted total.
+fn local_search(
+    problem: &impl Costs,
+    mut set: Vec<usize>,
+    pool_len: usize,
+    params: &BudgetParams,
+) -> (Vec<Choice>, f64) {
     set.sort_unstable();
-    let mut costs: Vec<Choice> = (0..regions.len()).map(|r| problem.best(r, &set)).collect();
+    set.dedup();
+    let regions = problem.regions();
+    // 3. Greedy drop.
+    let mut costs: Vec<Choice> = (0..regions).map(|r| problem.best(r, &set)).collect();
     while set.len() > params.max_threads {
         let mut best: Option<(f64, usize, Vec<Choice>)> = None;
         for (k, &drop) in set.iter().enumerate() {
@@ -295,7 +322,7 @@ pub fn assign_threads(
                 if c.uses(drop) {
                     *c = problem.best(r, &rest);
                 }
-                total += problem.weights[r] * c.energy;
+                total += problem.weight(r) * c.energy;
             }
             if best.as_ref().is_none_or(|b| total < b.0) {
                 best = Some((total, k, new));
@@ -310,7 +337,7 @@ pub fn assign_threads(
     let total = |c: &[Choice]| {
         c.iter()
             .enumerate()
-            .map(|(r, c)| problem.weights[r] * c.energy)
+            .map(|(r, c)| problem.weight(r) * c.energy)
             .sum::<f64>()
     };
     let mut current = total(&costs);
@@ -319,7 +346,7 @@ pub fn assign_threads(
         for k in 0..set.len() {
             let out = set[k];
             let rest: Vec<usize> = set.iter().copied().filter(|&s| s != out).collect();
-            for inn in 0..pool.len() {
+            for inn in 0..pool_len {
                 if set.binary_search(&inn).is_ok() {
                     continue;
                 }
@@ -349,19 +376,7 @@ pub fn assign_threads(
         costs = new;
         current = t;
     }
-
-    let chosen: Vec<(usize, Option<usize>, f64)> = costs
-        .iter()
-        .map(|c| (pool[c.bg], c.fg.map(|f| pool[f]), c.energy))
-        .collect();
-    Ok(finish(
-        catalogue,
-        regions,
-        &chosen,
-        &own,
-        current,
-        unconstrained,
-    ))
+    (costs, current)
 }
 
 /// One region's choice within a set, as pool positions.
@@ -384,6 +399,24 @@ struct Problem<'a> {
     cs: &'a [f64],
     weights: Vec<f64>,
     w: f64,
+}
+
+impl Costs for Problem<'_> {
+    fn weight(&self, r: usize) -> f64 {
+        self.weights[r]
+    }
+
+    fn regions(&self) -> usize {
+        self.tables.len()
+    }
+
+    fn best(&self, r: usize, set: &[usize]) -> Choice {
+        Problem::best(self, r, set)
+    }
+
+    fn improve_with(&self, r: usize, cur: Choice, inn: usize, rest: &[usize]) -> Choice {
+        Problem::improve_with(self, r, cur, inn, rest)
+    }
 }
 
 impl Problem<'_> {
@@ -463,9 +496,230 @@ impl Problem<'_> {
     }
 }
 
+/// Chooses threads for all regions jointly by their predicted look (see [`RegionLook`]):
+/// each region's cost is its mean predicted CIEDE2000 with one thread, or with two plus
+/// [`LookParams::two_thread_margin`](crate::LookParams::two_thread_margin) (a second
+/// thread must earn its layer), weighted by the region's pixels; the design uses at most
+/// `params.max_threads` distinct threads (the same greedy drop and swap search as
+/// [`assign_threads`], on this cost).
+///
+/// Each region's own optimum comes from [`RegionLook::menu`] (the regions' menus are
+/// computed in parallel); under a binding budget the pool holds the threads of every
+/// region's `params.candidates` best pairs and singles. With [`ThreadSource::Exact`], the
+/// palette is each region's [`RegionLook::exact_pair`] and mean colour. A pair is sewn
+/// with the thread that covers more as the background (foreground share <= 0.5, paper
+/// section 4.3: "the one with a larger density as the background").
+/// [`RegionThreads::energy`] is the region's cost, margin included.
+pub fn choose_threads(
+    looks: &[RegionLook],
+    source: ThreadSource<'_>,
+    params: &BudgetParams,
+) -> Result<ThreadAssignment, Error> {
+    params.validate()?;
+    let catalogue = match source {
+        ThreadSource::Catalogue(c) => c.clone(),
+        ThreadSource::Exact => {
+            let mut colors: Vec<RegionColors> = Vec::with_capacity(2 * looks.len());
+            for l in looks {
+                let (b, f) = l.exact_pair();
+                colors.push(RegionColors {
+                    s1: b,
+                    s2: Some(f),
+                    weight: 1.0,
+                });
+                colors.push(RegionColors {
+                    s1: l.mean_color(),
+                    s2: None,
+                    weight: 1.0,
+                });
+            }
+            exact_catalogue(&colors)
+        }
+    };
+    if catalogue.is_empty() {
+        return Err(Error::EmptyCatalogue {
+            name: catalogue.name.clone(),
+        });
+    }
+    if looks.is_empty() {
+        return Ok(ThreadAssignment {
+            catalogue,
+            regions: Vec::new(),
+            threads: Vec::new(),
+            energy: 0.0,
+            unconstrained_energy: 0.0,
+        });
+    }
+    let palette = PreparedPalette::new(&catalogue);
+    let keep = params.candidates.max(1);
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let menus: Vec<Menu> = crate::par::map_blocks(looks.len(), 1, threads.min(looks.len()), |r| {
+        looks[r.start].menu(&palette, keep)
+    });
+    let weights: Vec<f64> = looks.iter().map(|l| l.pixels() as f64).collect();
+    let margin = |r: usize| looks[r].params().two_thread_margin;
+
+    // 1. Each region's own optimum.
+    let own: Vec<(usize, Option<usize>, f64)> = menus
+        .iter()
+        .enumerate()
+        .map(|(r, m)| {
+            let single = m.singles.first().map(|o| (o.background, None, o.error));
+            let pair = m
+                .pairs
+                .first()
+                .map(|o| (o.background, o.foreground, o.error + margin(r)));
+            match (single, pair) {
+                (Some(s), Some(p)) if p.2 < s.2 => p,
+                (Some(s), _) => s,
+                (None, Some(p)) => p,
+                (None, None) => (0, None, f64::INFINITY),
+            }
+        })
+        .collect();
+    let unconstrained: f64 = own.iter().zip(&weights).map(|(o, w)| w * o.2).sum();
+    let mut used: Vec<usize> = Vec::new();
+    for o in &own {
+        for t in std::iter::once(o.0).chain(o.1) {
+            if !used.contains(&t) {
+                used.push(t);
+            }
+        }
+    }
+    let chosen = if used.len() <= params.max_threads {
+        own.clone()
+    } else {
+        // 2. The pool: U and the threads of every region's best options.
+        let mut pool = used.clone();
+        for m in &menus {
+            for o in m.pairs.iter().chain(&m.singles).take(2 * keep) {
+                pool.push(o.background);
+                pool.extend(o.foreground);
+            }
+        }
+        pool.sort_unstable();
+        pool.dedup();
+        let problem = LookCosts {
+            looks,
+            palette: &palette,
+            pool: &pool,
+            weights: &weights,
+            memo: (0..looks.len()).map(|_| Default::default()).collect(),
+        };
+        let set: Vec<usize> = used
+            .iter()
+            .map(|t| pool.binary_search(t).unwrap_or(0))
+            .collect();
+        let (costs, _) = local_search(&problem, set, pool.len(), params);
+        costs
+            .iter()
+            .map(|c| (pool[c.bg], c.fg.map(|f| pool[f]), c.energy))
+            .collect()
+    };
+    // Orientation: the thread that covers more is the background.
+    let chosen: Vec<(usize, Option<usize>, f64)> = chosen
+        .into_iter()
+        .zip(looks)
+        .map(|((b, f, e), look)| match f {
+            Some(f) => {
+                let p = look.predict(
+                    catalogue.threads[b].color(),
+                    Some(catalogue.threads[f].color()),
+                );
+                if p.foreground_share > 0.5 {
+                    (f, Some(b), e)
+                } else {
+                    (b, Some(f), e)
+                }
+            }
+            None => (b, None, e),
+        })
+        .collect();
+    let energy = chosen.iter().zip(&weights).map(|(o, w)| w * o.2).sum();
+    Ok(finish(catalogue, &chosen, &own, energy, unconstrained))
+}
+
+/// The look-based costs of [`choose_threads`] on pool positions, evaluated on demand and
+/// remembered (the search asks for the same pairs many times).
+struct LookCosts<'a> {
+    looks: &'a [RegionLook],
+    palette: &'a PreparedPalette,
+    pool: &'a [usize],
+    weights: &'a [f64],
+    memo: Vec<std::cell::RefCell<std::collections::HashMap<(usize, usize), f64>>>,
+}
+
+impl LookCosts<'_> {
+    /// Cost of pool positions `i` and `j` (`j == i` for one thread) for region `r`.
+    fn cost(&self, r: usize, i: usize, j: usize) -> f64 {
+        let key = (i.min(j), i.max(j));
+        if let Some(&c) = self.memo[r].borrow().get(&key) {
+            return c;
+        }
+        let look = &self.looks[r];
+        let a = self.palette.linear(self.pool[key.0]);
+        let c = if i == j {
+            look.quick_error(a, None)
+        } else {
+            let b = self.palette.linear(self.pool[key.1]);
+            look.quick_error(a, Some(b)) + look.params().two_thread_margin
+        };
+        self.memo[r].borrow_mut().insert(key, c);
+        c
+    }
+
+    fn choice(&self, r: usize, i: usize, j: usize) -> Choice {
+        Choice {
+            bg: i.min(j),
+            fg: (i != j).then_some(i.max(j)),
+            energy: self.cost(r, i, j),
+        }
+    }
+}
+
+impl Costs for LookCosts<'_> {
+    fn weight(&self, r: usize) -> f64 {
+        self.weights[r]
+    }
+
+    fn regions(&self) -> usize {
+        self.looks.len()
+    }
+
+    fn best(&self, r: usize, set: &[usize]) -> Choice {
+        let mut best: Option<Choice> = None;
+        for (a, &i) in set.iter().enumerate() {
+            for &j in &set[a..] {
+                let c = self.choice(r, i, j);
+                if best.is_none_or(|b| c.energy < b.energy) {
+                    best = Some(c);
+                }
+            }
+        }
+        best.unwrap_or(Choice {
+            bg: 0,
+            fg: None,
+            energy: f64::INFINITY,
+        })
+    }
+
+    fn improve_with(&self, r: usize, cur: Choice, inn: usize, rest: &[usize]) -> Choice {
+        let mut best = cur;
+        let key = |c: &Choice| (c.bg, c.fg);
+        for c in std::iter::once(inn)
+            .chain(rest.iter().copied())
+            .map(|x| self.choice(r, inn, x))
+        {
+            if c.energy < best.energy || (c.energy == best.energy && key(&c) < key(&best)) {
+                best = c;
+            }
+        }
+        best
+    }
+}
+
 fn finish(
     catalogue: Catalogue,
-    regions: &[RegionColors],
     chosen: &[(usize, Option<usize>, f64)],
     own: &[(usize, Option<usize>, f64)],
     energy: f64,
@@ -486,7 +740,6 @@ fn finish(
             unconstrained_energy: o.2,
         });
     }
-    debug_assert_eq!(out.len(), regions.len());
     ThreadAssignment {
         catalogue,
         regions: out,

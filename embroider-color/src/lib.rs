@@ -30,6 +30,7 @@ mod budget;
 mod color;
 mod error;
 mod imageio;
+mod look;
 mod mask;
 mod matching;
 mod palettes;
@@ -40,11 +41,13 @@ mod threads;
 pub use bilateral::BilateralParams;
 pub use budget::{
     BudgetParams, RegionColors, RegionThreads, ThreadAssignment, ThreadSource, assign_threads,
+    choose_threads,
 };
 pub use color::{Color, contrast_from_luminance, contrast_ratio, delta_e2000};
 pub use error::Error;
 pub use image::RgbImage;
 pub use imageio::{decode_image, read_image};
+pub use look::{LookOption, LookParams, Menu, Prediction, PreparedPalette, RegionLook};
 pub use mask::PixelMask;
 pub use matching::{MatchParams, Matcher, PairMatch, SingleMatch};
 pub use palettes::{read_csv, read_csv_path, read_gpl, read_gpl_path, read_palette_path};

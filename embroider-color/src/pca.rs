@@ -202,23 +202,7 @@ fn extract_with_threads(
     let pixels = mask.count();
 
     // The region's box, denoised or not.
-    let rgb: Vec<[u8; 3]> = match &params.bilateral {
-        Some(b) => bilateral::filter(image, mask, b, threads),
-        None => {
-            let raw = image.as_raw();
-            let iw = image.width() as usize;
-            let mut v = Vec::with_capacity(w * h);
-            for y in 0..h {
-                let o = 3 * ((y + mask.y0() as usize) * iw + mask.x0() as usize);
-                v.extend(
-                    raw[o..o + 3 * w]
-                        .chunks_exact(3)
-                        .map(|c| [c[0], c[1], c[2]]),
-                );
-            }
-            v
-        }
-    };
+    let rgb = region_rgb(image, mask, params.bilateral.as_ref(), threads);
 
     // Statistics pixels: eroded away from the outline unless that leaves too few. The mask
     // holds at least one pixel (`PixelMask::rasterize` guarantees it), so neither is empty.
@@ -499,13 +483,47 @@ fn extract_with_threads(
     })
 }
 
+/// The 8-bit colours of the mask's box, row by row, denoised by the bilateral filter when
+/// `bilateral` is given (only the mask's pixels are meaningful then).
+pub(crate) fn region_rgb(
+    image: &RgbImage,
+    mask: &PixelMask,
+    bilateral: Option<&BilateralParams>,
+    threads: usize,
+) -> Vec<[u8; 3]> {
+    let (w, h) = (mask.width() as usize, mask.height() as usize);
+    match bilateral {
+        Some(b) => bilateral::filter(image, mask, b, threads),
+        None => {
+            let raw = image.as_raw();
+            let iw = image.width() as usize;
+            let mut v = Vec::with_capacity(w * h);
+            for y in 0..h {
+                let o = 3 * ((y + mask.y0() as usize) * iw + mask.x0() as usize);
+                v.extend(
+                    raw[o..o + 3 * w]
+                        .chunks_exact(3)
+                        .map(|c| [c[0], c[1], c[2]]),
+                );
+            }
+            v
+        }
+    }
+}
+
 /// Grid row `gy` of the tone (node `(gx, gy)` is box pixel `(gx - 2, gy - 2)`; `pad` is
 /// the mask in grid layout, false on the 2-node margin): mask nodes hold `t` of their
 /// pixel (`tone(gx, gy)`), the ring of nodes just outside the mask the mean of their
 /// 8-neighbours in the mask (so bilinear lookups reach the outline), every other node NaN.
 /// The neighbours are summed in a fixed order, so every node is a function of the input
 /// alone.
-fn tone_row(g: &mut [f64], gy: usize, pad: &[bool], gw: usize, tone: impl Fn(usize, usize) -> f64) {
+pub(crate) fn tone_row(
+    g: &mut [f64],
+    gy: usize,
+    pad: &[bool],
+    gw: usize,
+    tone: impl Fn(usize, usize) -> f64,
+) {
     let gh = pad.len() / gw;
     // The outermost rows and columns have no mask neighbour (the margin is 2 nodes wide).
     if gy == 0 || gy + 1 >= gh {

@@ -1,12 +1,16 @@
-//! Threads and thread catalogues: the machine charts shipped with the crate (colour tables
-//! taken from pyembroidery, MIT licence; see the headers of `src/data/*.csv`).
+//! Threads and thread catalogues: the charts shipped with the crate. Machine charts (Brother
+//! PEC, Janome JEF, Husqvarna Viking HUS and SHV) come from pyembroidery's tables (MIT
+//! licence); makers' thread lines (Madeira Polyneon, Isacord, Sulky Rayon) from Ink/Stitch's
+//! transcriptions of the makers' published charts. The header of each `src/data/*.csv` names
+//! its source, commit and the entries left out.
 
 use crate::color::Color;
 
 /// One embroidery thread: a brand's product with its colour.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Thread {
-    /// Manufacturer or chart name ("Brother", "Janome", or "custom").
+    /// Manufacturer or thread line ("Brother", "Janome", "Madeira Polyneon", "Isacord", or
+    /// "custom").
     pub brand: String,
     /// The manufacturer's code or catalogue number.
     pub code: String,
@@ -17,7 +21,8 @@ pub struct Thread {
 }
 
 /// A named set of threads. For machine charts (Brother PEC, Janome JEF), `indices[i]` is the
-/// palette index the file formats store for `threads[i]`.
+/// palette index the file formats store for `threads[i]`; makers' thread lines and user
+/// palettes have no machine index (`None`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Catalogue {
     /// The catalogue's name ("brother", "janome", ...).
@@ -42,7 +47,15 @@ impl Thread {
 }
 
 /// Names accepted by [`Catalogue::builtin`], in a stable order.
-pub const BUILTIN_CATALOGUES: [&str; 4] = ["brother", "janome", "husqvarna-hus", "husqvarna-shv"];
+pub const BUILTIN_CATALOGUES: [&str; 7] = [
+    "brother",
+    "janome",
+    "husqvarna-hus",
+    "husqvarna-shv",
+    "madeira-polyneon",
+    "isacord",
+    "sulky-rayon",
+];
 
 impl Catalogue {
     /// A catalogue without machine indices (a user palette).
@@ -62,6 +75,9 @@ impl Catalogue {
             "janome" => Some(Catalogue::janome_jef()),
             "husqvarna-hus" => Some(Catalogue::husqvarna_hus()),
             "husqvarna-shv" => Some(Catalogue::husqvarna_shv()),
+            "madeira-polyneon" => Some(Catalogue::madeira_polyneon()),
+            "isacord" => Some(Catalogue::isacord()),
+            "sulky-rayon" => Some(Catalogue::sulky_rayon()),
             _ => None,
         }
     }
@@ -105,6 +121,35 @@ impl Catalogue {
         parse_builtin("janome", "Janome", include_str!("data/janome_jef.csv"))
     }
 
+    /// Madeira Polyneon (polyester), 337 colours without machine indices: Ink/Stitch's
+    /// transcription of Madeira's chart (`palettes/Madeira Polyneon.gpl`), less 12 entries
+    /// whose names contradict their colours (listed in `src/data/madeira_polyneon.csv`).
+    pub fn madeira_polyneon() -> Catalogue {
+        parse_builtin(
+            "madeira-polyneon",
+            "Madeira Polyneon",
+            include_str!("data/madeira_polyneon.csv"),
+        )
+    }
+
+    /// Isacord (polyester), 397 colours without machine indices: Ink/Stitch's transcription
+    /// of Isacord's chart (`palettes/InkStitch Isacord Polyester.gpl`), less one entry whose
+    /// name contradicts its colour (listed in `src/data/isacord.csv`).
+    pub fn isacord() -> Catalogue {
+        parse_builtin("isacord", "Isacord", include_str!("data/isacord.csv"))
+    }
+
+    /// Sulky Rayon, 286 colours without machine indices: Ink/Stitch's transcription of
+    /// Sulky's chart (`palettes/InkStitch Sulky Rayon.gpl`), less 3 entries whose names
+    /// contradict their colours (listed in `src/data/sulky_rayon.csv`).
+    pub fn sulky_rayon() -> Catalogue {
+        parse_builtin(
+            "sulky-rayon",
+            "Sulky Rayon",
+            include_str!("data/sulky_rayon.csv"),
+        )
+    }
+
     /// The index of the thread nearest in colour to `rgb` (squared sRGB distance, the rule
     /// machine formats use when they map a colour to their chart), or `None` when empty.
     pub fn nearest_rgb(&self, rgb: [u8; 3]) -> Option<usize> {
@@ -120,7 +165,8 @@ impl Catalogue {
     }
 }
 
-/// Parses the built-in `index,code,name,#RRGGBB` tables (checked by the unit tests).
+/// Parses the built-in `index,code,name,#RRGGBB` tables (checked by the unit tests); an empty
+/// index (makers' charts) gives `None`.
 fn parse_builtin(name: &str, brand: &str, text: &str) -> Catalogue {
     let mut threads = Vec::new();
     let mut indices = Vec::new();
@@ -137,9 +183,9 @@ fn parse_builtin(name: &str, brand: &str, text: &str) -> Catalogue {
             name: f[2].to_string(),
             rgb: [(v >> 16) as u8, (v >> 8) as u8, v as u8],
         });
-        indices.push(Some(
-            f[0].parse().expect("built-in table holds valid indices"),
-        ));
+        indices.push(
+            (!f[0].is_empty()).then(|| f[0].parse().expect("built-in table holds valid indices")),
+        );
     }
     Catalogue {
         name: name.to_string(),
@@ -159,17 +205,68 @@ mod tests {
             .collect()
     }
 
+    /// Bounds of `names_agree_with_colours` that a maker's chart needs looser than the
+    /// machine charts.
+    struct Tolerance {
+        /// Upper bound on L* for threads named Black.
+        black_max_l: f64,
+        /// Floor on C* for threads named exactly Red, Yellow, Green or Blue, applied where it
+        /// is below the per-name floor (50, 50, 30, 30); the hue ranges stay.
+        basic_min_chroma: f64,
+        /// Codes exempt from the grey check.
+        grey_exempt: &'static [&'static str],
+    }
+
+    const STRICT: Tolerance = Tolerance {
+        black_max_l: 15.0,
+        basic_min_chroma: f64::INFINITY,
+        grey_exempt: &[],
+    };
+
+    fn tolerance(chart: &str) -> Tolerance {
+        match chart {
+            // The transcription gives Madeira's blacks as very dark greys (1800 #2F3032 is
+            // L* 20, 1641 L* 24, 1997 L* 22), and the chart uses the bare family names for
+            // dull shades (Blue 1776 #1C4E68 has C* 21, Green 1985 #005B4F C* 27).
+            "madeira-polyneon" => Tolerance {
+                black_max_l: 25.0,
+                basic_min_chroma: 20.0,
+                ..STRICT
+            },
+            // Sulky's plain Blue 1196 is a light sky blue (#96C3E1, C* 21).
+            "sulky-rayon" => Tolerance {
+                basic_min_chroma: 20.0,
+                ..STRICT
+            },
+            // Isacord's Silver Sage 5220 (#A0CCB4, C* 20.6) is a pale grey-green, a sage
+            // rather than a grey.
+            "isacord" => Tolerance {
+                grey_exempt: &["5220"],
+                ..STRICT
+            },
+            _ => STRICT,
+        }
+    }
+
     #[test]
     fn names_agree_with_colours() {
         for cat in all_builtins() {
+            let tol = tolerance(&cat.name);
             for t in &cat.threads {
                 let lab = t.color().lab();
                 let chroma = lab.a.hypot(lab.b);
                 let hue = lab.b.atan2(lab.a).to_degrees().rem_euclid(360.0);
                 let name = t.name.to_lowercase();
                 let what = format!("{} {} {} {}", cat.name, t.code, t.name, t.hex());
-                if name.contains("black") {
-                    assert!(lab.l < 15.0, "{what}: L* {}", lab.l);
+                // "Black" as a word: makers' charts also have Blackberry (a fruit colour) and
+                // Black Chrome (a metallic grey, checked with the greys below).
+                let black_chrome = name.contains("black chrome");
+                if name
+                    .split(|c: char| !c.is_alphanumeric())
+                    .any(|w| w == "black")
+                    && !black_chrome
+                {
+                    assert!(lab.l < tol.black_max_l, "{what}: L* {}", lab.l);
                 }
                 if name.contains("white") {
                     assert!(
@@ -178,9 +275,11 @@ mod tests {
                         lab.l
                     );
                 }
-                if ["gray", "grey", "silver", "pewter"]
-                    .iter()
-                    .any(|g| name.contains(g))
+                if (black_chrome
+                    || ["gray", "grey", "silver", "pewter"]
+                        .iter()
+                        .any(|g| name.contains(g)))
+                    && !tol.grey_exempt.contains(&t.code.as_str())
                 {
                     // Warm and cool greys ("Beige Gray", "Warm Gray") carry some chroma.
                     assert!(chroma < 20.0, "{what}: C* {chroma}");
@@ -209,11 +308,24 @@ mod tests {
                         hue >= lo || hue <= hi
                     }
                 };
+                let floor = |c: f64| c.min(tol.basic_min_chroma);
                 match name.as_str() {
-                    "red" => assert!(hue_in(10.0, 50.0) && chroma > 50.0, "{what}: h {hue}"),
-                    "yellow" => assert!(hue_in(80.0, 110.0) && chroma > 50.0, "{what}: h {hue}"),
-                    "green" => assert!(hue_in(110.0, 180.0) && chroma > 30.0, "{what}: h {hue}"),
-                    "blue" => assert!(hue_in(230.0, 320.0) && chroma > 30.0, "{what}: h {hue}"),
+                    "red" => assert!(
+                        hue_in(10.0, 50.0) && chroma > floor(50.0),
+                        "{what}: h {hue} C* {chroma}"
+                    ),
+                    "yellow" => assert!(
+                        hue_in(80.0, 110.0) && chroma > floor(50.0),
+                        "{what}: h {hue} C* {chroma}"
+                    ),
+                    "green" => assert!(
+                        hue_in(110.0, 180.0) && chroma > floor(30.0),
+                        "{what}: h {hue} C* {chroma}"
+                    ),
+                    "blue" => assert!(
+                        hue_in(230.0, 320.0) && chroma > floor(30.0),
+                        "{what}: h {hue} C* {chroma}"
+                    ),
                     _ => {}
                 }
             }
@@ -229,10 +341,17 @@ mod tests {
             let n = codes.len();
             codes.dedup();
             assert_eq!(codes.len(), n, "{}: repeated code", cat.name);
-            let mut idx: Vec<u8> = cat.indices.iter().map(|i| i.unwrap()).collect();
+            // Machine charts index every thread; makers' charts none.
+            let mut idx: Vec<u8> = cat.indices.iter().flatten().copied().collect();
+            assert!(
+                idx.is_empty() || idx.len() == n,
+                "{}: some threads lack an index",
+                cat.name
+            );
+            let m = idx.len();
             idx.sort_unstable();
             idx.dedup();
-            assert_eq!(idx.len(), n, "{}: repeated index", cat.name);
+            assert_eq!(idx.len(), m, "{}: repeated index", cat.name);
             for (i, a) in cat.threads.iter().enumerate() {
                 for b in &cat.threads[i + 1..] {
                     assert!(
@@ -262,6 +381,34 @@ mod tests {
         assert_eq!(
             jef.nearest_rgb([250, 250, 250]).map(|i| jef.indices[i]),
             Some(Some(2))
+        );
+        for (name, brand, n, code, rgb) in [
+            (
+                "madeira-polyneon",
+                "Madeira Polyneon",
+                337,
+                "1800",
+                [47, 48, 50],
+            ),
+            ("isacord", "Isacord", 397, "0020", [0, 0, 0]),
+            ("sulky-rayon", "Sulky Rayon", 286, "1005", [0, 0, 0]),
+        ] {
+            let cat = Catalogue::builtin(name).unwrap();
+            assert_eq!(cat.name, name);
+            assert_eq!(cat.len(), n, "{name}");
+            assert!(cat.indices.iter().all(Option::is_none), "{name}");
+            assert!(cat.threads.iter().all(|t| t.brand == brand), "{name}");
+            let black = cat.threads.iter().find(|t| t.code == code).unwrap();
+            assert_eq!((black.name.as_str(), black.rgb), ("Black", rgb), "{name}");
+        }
+        // Codes keep their leading zeros; names keep their punctuation.
+        let isacord = Catalogue::isacord();
+        assert_eq!(isacord.threads[0].code, "0003");
+        assert!(
+            isacord
+                .threads
+                .iter()
+                .any(|t| t.name == "Strawberries n' Cream")
         );
     }
 }

@@ -54,7 +54,8 @@ pub use metrics::{
     density_error, direction_error,
 };
 pub use pipeline::{
-    Palette, PipelineOutput, PipelineParams, Progress, SewingOrder, convert, demo_document,
+    DEFAULT_PALETTE, Palette, PipelineOutput, PipelineParams, Progress, SewingOrder, convert,
+    demo_document,
 };
 pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
 pub use preview::{MAX_PREVIEW_PIXELS, PreviewParams, render_png, render_svg, write_png};

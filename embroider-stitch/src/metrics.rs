@@ -220,7 +220,7 @@ pub struct LayerReport {
     pub timings: LayerTimings,
 }
 
-/// One thread of the design and how far it is from the colour it stands for.
+/// One thread of the design.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ThreadReport {
     /// Brand (`Brother`, `Janome`, a palette's name, or `exact`).
@@ -231,9 +231,6 @@ pub struct ThreadReport {
     pub name: String,
     /// Colour as `#RRGGBB`.
     pub hex: String,
-    /// Largest CIEDE2000 distance between this thread and an extracted colour it was
-    /// assigned to.
-    pub max_delta_e: f64,
 }
 
 /// The report of one region.
@@ -245,26 +242,24 @@ pub struct RegionReport {
     pub label: String,
     /// Area, in mm^2.
     pub area_mm2: f64,
-    /// Whether the tone is flat (background layer only).
+    /// Whether the region is sewn with one thread (background layer only).
     pub flat: bool,
-    /// Extracted background colour `s1`, `#RRGGBB`.
-    pub s1: String,
-    /// Extracted foreground colour `s2`, `#RRGGBB`.
-    pub s2: Option<String>,
     /// Index into [`Report::threads`] of the background thread.
     pub background_thread: usize,
     /// Index into [`Report::threads`] of the foreground thread.
     pub foreground_thread: Option<usize>,
-    /// CIEDE2000 between `s1` and its thread.
-    pub background_delta_e: f64,
-    /// CIEDE2000 between `s2` and its thread.
-    pub foreground_delta_e: Option<f64>,
-    /// Mean share of foreground `t` over the region.
+    /// Predicted colour error: mean CIEDE2000 between the image (denoised, blurred at
+    /// the look scale) and the two threads mixed in linear light at the coverage that is
+    /// sewn, over the region's pixels.
+    pub predicted_delta_e: f64,
+    /// 90th percentile of the same over the region's pixels.
+    pub predicted_delta_e_p90: f64,
+    /// Mean share of foreground `t` over the region (0 with one thread).
     pub foreground_share: f64,
     /// The layers, background first.
     pub layers: Vec<LayerReport>,
-    /// Tone extraction wall time, in ms.
-    pub tone_ms: f64,
+    /// Reading the region's colours and choosing its threads' candidates, wall time in ms.
+    pub look_ms: f64,
     /// Direction field interpolation wall time, in ms.
     pub field_ms: f64,
 }

@@ -16,8 +16,8 @@
 use std::time::Instant;
 
 use embroider_color::{
-    BudgetParams, Catalogue, Color, RegionColors, RgbImage, ThreadSource, ToneParams,
-    assign_threads, decode_image, delta_e2000, extract_tone,
+    BudgetParams, Catalogue, LookParams, Prediction, RegionLook, RgbImage, ThreadSource,
+    ToneParams, choose_threads, decode_image,
 };
 use embroider_core::{
     DensityField, DirectionField, EngineParams, Point, Region, RegularizeParams, Regularizer,
@@ -38,19 +38,49 @@ use crate::{
     Design, Error, JoinParams, LayerParams, PlanParams, add_layer, join_lines, plan_stitches,
 };
 
+/// The built-in chart [`Palette::default`] names: the one that gave the lowest predicted
+/// colour error on the test designs (table in `docs/color.md`).
+pub const DEFAULT_PALETTE: &str = "brother";
+
 /// Where the threads come from.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Palette {
-    /// The Brother PEC 64-colour chart (what PES files index). The default.
-    #[default]
-    Brother,
-    /// The Janome chart (what JEF files index).
-    Janome,
-    /// The extracted colours themselves (DST and EXP store no colour; PES and JEF writers
-    /// map them to their chart).
+    /// A built-in chart by name (see [`embroider_color::BUILTIN_CATALOGUES`]); the default
+    /// is [`DEFAULT_PALETTE`].
+    Builtin(String),
+    /// The image's own colours, two per region fitted to its pixels (DST and EXP store no
+    /// colour; PES stores the colour itself, JEF the nearest of its chart).
     Exact,
     /// A user palette (see [`embroider_color::read_palette_path`]).
     Custom(Catalogue),
+}
+
+impl Default for Palette {
+    fn default() -> Palette {
+        Palette::Builtin(DEFAULT_PALETTE.to_owned())
+    }
+}
+
+impl Palette {
+    /// The catalogue, or `None` for [`Palette::Exact`]; an unknown built-in name is an
+    /// error naming the known ones.
+    pub fn catalogue(&self) -> Result<Option<Catalogue>, Error> {
+        match self {
+            Palette::Builtin(name) => {
+                Catalogue::builtin(name)
+                    .map(Some)
+                    .ok_or_else(|| Error::Input {
+                        source_name: name.clone(),
+                        reason: format!(
+                            "unknown palette (built in: {})",
+                            embroider_color::BUILTIN_CATALOGUES.join(", ")
+                        ),
+                    })
+            }
+            Palette::Exact => Ok(None),
+            Palette::Custom(c) => Ok(Some(c.clone())),
+        }
+    }
 }
 
 /// In which order the layers are sewn.
@@ -93,7 +123,7 @@ pub struct PipelineParams {
     /// The regulariser's slider (paper §3.4, Figure 7), 0 favouring direction, 1 density.
     /// Default: 1/6, the paper's weights (`Weights::default().trade_off()`).
     pub trade_off: f64,
-    /// Thread source. Default: [`Palette::Brother`].
+    /// Thread source. Default: [`Palette::default`], the chart [`DEFAULT_PALETTE`].
     pub palette: Palette,
     /// Most distinct threads in the design. Default: 10 (paper §3: machines load about 10).
     pub max_threads: usize,
@@ -102,8 +132,18 @@ pub struct PipelineParams {
     pub background_angle_deg: f64,
     /// Sewing order. Default: [`SewingOrder::Auto`].
     pub order: SewingOrder,
-    /// Tone extraction. Default: [`ToneParams::default`].
+    /// Denoising and border handling of the region's pixels. Default:
+    /// [`ToneParams::default`] (its PCA settings are not used: the tone comes from the
+    /// chosen threads).
     pub tone: ToneParams,
+    /// The scale, in mm, at which neighbouring threads mix for the eye: the image is
+    /// blurred by a Gaussian of this standard deviation before threads are chosen.
+    /// Default: 1 mm (the scale `../shared/tools/score.py` compares a design with its
+    /// image at; thread lines are 0.4 to 4 mm apart).
+    pub look_mm: f64,
+    /// Thread choice by the predicted look. Default: [`LookParams::default`] (its
+    /// `blur_px` is set from [`PipelineParams::look_mm`]).
+    pub look: LookParams,
     /// Direction field interpolation. Default: [`StrokeFieldParams::default`].
     pub field: StrokeFieldParams,
     /// Stitch planning. Default: [`PlanParams::default`].
@@ -118,11 +158,13 @@ impl Default for PipelineParams {
             size_mm: 100.0,
             thread_mm: 0.4,
             trade_off: Weights::default().trade_off(),
-            palette: Palette::Brother,
+            palette: Palette::default(),
             max_threads: 10,
             background_angle_deg: 90.0,
             order: SewingOrder::Auto,
             tone: ToneParams::default(),
+            look_mm: 1.0,
+            look: LookParams::default(),
             field: StrokeFieldParams::default(),
             plan: PlanParams::default(),
             layer: LayerParams::default(),
@@ -145,6 +187,7 @@ impl PipelineParams {
         require_range("thread_mm", self.thread_mm, 0.05, 5.0)?;
         require_range("trade_off", self.trade_off, 0.0, 1.0)?;
         require_range("max_threads", self.max_threads as f64, 1.0, 255.0)?;
+        require_range("look_mm", self.look_mm, 0.0, 20.0)?;
         require_range(
             "background_angle_deg",
             self.background_angle_deg,
@@ -199,14 +242,22 @@ struct LayerWork {
     report: LayerReport,
 }
 
-/// One region's layers and colours.
+/// One region before threads are chosen: its colours, field and background layer (the
+/// background's lines do not depend on the threads).
+struct RegionPrep {
+    look: RegionLook,
+    field: StrokeField,
+    background: LayerWork,
+    look_ms: f64,
+    field_ms: f64,
+}
+
+/// One region's layers and predicted look.
 struct RegionWork {
-    s1: Color,
-    s2: Option<Color>,
-    foreground_share: f64,
+    prediction: Prediction,
     background: LayerWork,
     foreground: Option<LayerWork>,
-    tone_ms: f64,
+    look_ms: f64,
     field_ms: f64,
 }
 
@@ -242,31 +293,26 @@ pub fn convert(
     progress(Progress::Started { regions: total });
 
     let t = Instant::now();
-    let work = run_regions(
-        &design.regions,
-        &image,
-        &design.transform,
-        params,
-        &src,
-        progress,
-    )?;
-    let regions_ms = ms(t);
-
-    let t = Instant::now();
-    let colors: Vec<RegionColors> = work
-        .iter()
-        .map(|w| RegionColors {
-            s1: w.s1,
-            s2: w.s2,
-            weight: 1.0,
-        })
-        .collect();
-    let catalogue = match &params.palette {
-        Palette::Brother => Some(Catalogue::brother_pec()),
-        Palette::Janome => Some(Catalogue::janome_jef()),
-        Palette::Exact => None,
-        Palette::Custom(c) => Some(c.clone()),
+    let region_error = |r: &DesignRegion, reason: String| Error::Region {
+        source_name: src.clone(),
+        label: r.label.clone(),
+        reason,
     };
+    // Phase 1: colours, field and background layer of every region, in parallel.
+    let prep: Vec<RegionPrep> = design
+        .regions
+        .par_iter()
+        .map(|r| {
+            prepare_region(r, &image, &design.transform, params).map_err(|e| region_error(r, e))
+        })
+        .collect::<Vec<Result<RegionPrep, Error>>>()
+        .into_iter()
+        .collect::<Result<Vec<_>, Error>>()?;
+    let prep_ms = ms(t);
+
+    // Phase 2: threads for all regions jointly, by their predicted look.
+    let t = Instant::now();
+    let catalogue = params.palette.catalogue()?;
     let source = match &catalogue {
         Some(c) => ThreadSource::Catalogue(c),
         None => ThreadSource::Exact,
@@ -275,14 +321,23 @@ pub fn convert(
         max_threads: params.max_threads,
         ..BudgetParams::default()
     };
-    let assignment = assign_threads(&colors, source, &budget).map_err(|e| Error::Input {
+    let looks: Vec<RegionLook> = prep.iter().map(|p| p.look.clone()).collect();
+    let assignment = choose_threads(&looks, source, &budget).map_err(|e| Error::Input {
         source_name: src.clone(),
         reason: format!("threads: {e}"),
     })?;
+    drop(looks);
     let threads_ms = ms(t);
     progress(Progress::ThreadsChosen {
         threads: assignment.threads.len(),
     });
+
+    // Phase 3: every foreground, its tone from the threads it is mixed with.
+    let t = Instant::now();
+    let work = run_regions(&design.regions, prep, &src, progress, |r, p, k| {
+        foreground_work(r, p, &assignment, k, &design.transform, params)
+    })?;
+    let regions_ms = prep_ms + ms(t);
 
     // The layers as (region, is foreground, catalogue thread), in both candidate orders.
     let t = Instant::now();
@@ -379,29 +434,32 @@ fn changes(order: &[(usize, bool, usize)], work: &[RegionWork]) -> usize {
     threads.windows(2).filter(|w| w[0] != w[1]).count()
 }
 
-/// Every region's layers, in parallel, collected in region order. Progress goes through a
-/// channel to the calling thread, which owns the (not thread-safe) callback.
-fn run_regions(
+/// `f` on every region and its prepared work, in parallel, collected in region order.
+/// Progress goes through a channel to the calling thread, which owns the (not
+/// thread-safe) callback.
+fn run_regions<F>(
     regions: &[DesignRegion],
-    image: &RgbImage,
-    transform: &PixelTransform,
-    params: &PipelineParams,
+    prep: Vec<RegionPrep>,
     src: &str,
     progress: &mut dyn FnMut(Progress),
-) -> Result<Vec<RegionWork>, Error> {
+    f: F,
+) -> Result<Vec<RegionWork>, Error>
+where
+    F: Fn(&DesignRegion, RegionPrep, usize) -> Result<RegionWork, String> + Sync + Send,
+{
     let total = regions.len();
     let (tx, rx) = std::sync::mpsc::channel::<u32>();
     std::thread::scope(|s| {
         let worker = s.spawn(move || {
-            regions
-                .par_iter()
-                .map(|r| {
-                    let out =
-                        region_work(r, image, transform, params).map_err(|reason| Error::Region {
-                            source_name: src.to_owned(),
-                            label: r.label.clone(),
-                            reason,
-                        });
+            prep.into_par_iter()
+                .enumerate()
+                .map(|(k, p)| {
+                    let r = &regions[k];
+                    let out = f(r, p, k).map_err(|reason| Error::Region {
+                        source_name: src.to_owned(),
+                        label: r.label.clone(),
+                        reason,
+                    });
                     // The receiver only goes away once every region is done.
                     let _ = tx.send(r.number);
                     out
@@ -428,13 +486,14 @@ fn run_regions(
     })
 }
 
-/// Tone, field and both layers of one region; errors are prefixed with the stage.
-fn region_work(
+/// Colours, field and background layer of one region; errors are prefixed with the
+/// stage.
+fn prepare_region(
     r: &DesignRegion,
     image: &RgbImage,
     transform: &PixelTransform,
     params: &PipelineParams,
-) -> Result<RegionWork, String> {
+) -> Result<RegionPrep, String> {
     let b = params.thread_mm;
     let t = Instant::now();
     let px: Vec<Point> = r
@@ -444,8 +503,12 @@ fn region_work(
         .map(|&p| transform.to_px(p))
         .collect();
     let px_region = Region::new(px).map_err(|e| format!("outline in pixels: {e}"))?;
-    let tone = extract_tone(image, &px_region, &params.tone).map_err(|e| format!("tone: {e}"))?;
-    let tone_ms = ms(t);
+    let look_params = params
+        .look
+        .with_blur_px(params.look_mm / transform.mm_per_px);
+    let look = RegionLook::new(image, &px_region, &params.tone, &look_params)
+        .map_err(|e| format!("colours: {e}"))?;
+    let look_ms = ms(t);
 
     let t = Instant::now();
     let field = StrokeField::build(&r.region, &r.strokes, &params.field)
@@ -457,28 +520,50 @@ fn region_work(
     let bg_den = |_: Point| Some(1.0 / b);
     let background = layer(&r.region, &bg_dir, &bg_den, None, params, "background")
         .map_err(|e| format!("background layer: {e}"))?;
+    Ok(RegionPrep {
+        look,
+        field,
+        background,
+        look_ms,
+        field_ms,
+    })
+}
 
-    let foreground = match tone.s2 {
+/// The foreground layer of region `k` with its chosen threads: the tone `t` is the
+/// coverage that reproduces each pixel with the two threads, and `alpha = t / b`.
+fn foreground_work(
+    r: &DesignRegion,
+    p: RegionPrep,
+    assignment: &embroider_color::ThreadAssignment,
+    k: usize,
+    transform: &PixelTransform,
+    params: &PipelineParams,
+) -> Result<RegionWork, String> {
+    let b = params.thread_mm;
+    let a = &assignment.regions[k];
+    let color = |i: usize| assignment.catalogue.threads[i].color();
+    let bg = color(a.background);
+    let fg = a.foreground.map(color);
+    let prediction = p.look.predict(bg, fg);
+    let foreground = match fg {
         None => None,
-        Some(_) => {
-            let mut grid = tone.tone.clone();
+        Some(fg) => {
+            let (mut grid, _) = p.look.tone(bg, fg);
             grid.spec.origin = transform.to_mm(grid.spec.origin);
             grid.spec.spacing *= transform.mm_per_px;
             let density = RasterDensity::from_tone(grid, b).map_err(|e| format!("density: {e}"))?;
-            let entry = background.needles.last().copied();
-            let fg = layer(&r.region, &field, &density, entry, params, "foreground")
+            let entry = p.background.needles.last().copied();
+            let fg = layer(&r.region, &p.field, &density, entry, params, "foreground")
                 .map_err(|e| format!("foreground layer: {e}"))?;
             Some(fg)
         }
     };
     Ok(RegionWork {
-        s1: tone.s1,
-        s2: tone.s2,
-        foreground_share: tone.stats.foreground_share,
-        background,
+        prediction,
+        background: p.background,
         foreground,
-        tone_ms,
-        field_ms,
+        look_ms: p.look_ms,
+        field_ms: p.field_ms,
     })
 }
 
@@ -589,7 +674,7 @@ fn build_report(
             used.push(i);
         }
     }
-    let mut threads: Vec<ThreadReport> = used
+    let threads: Vec<ThreadReport> = used
         .iter()
         .map(|&i| {
             let t = &cat.threads[i];
@@ -598,40 +683,26 @@ fn build_report(
                 code: t.code.clone(),
                 name: t.name.clone(),
                 hex: t.hex(),
-                max_delta_e: 0.0,
             }
         })
         .collect();
     let slot = |i: usize| used.iter().position(|&u| u == i).unwrap_or(0);
     let mut region_reports = Vec::with_capacity(work.len());
     for ((r, w), a) in regions.iter().zip(work).zip(&assignment.regions) {
-        let bg_de = delta_e2000(w.s1, cat.threads[a.background].color());
-        let fg_de = match (w.s2, a.foreground) {
-            (Some(s2), Some(f)) => Some(delta_e2000(s2, cat.threads[f].color())),
-            _ => None,
-        };
-        let bs = slot(a.background);
-        threads[bs].max_delta_e = threads[bs].max_delta_e.max(bg_de);
-        if let (Some(f), Some(de)) = (a.foreground, fg_de) {
-            let fs = slot(f);
-            threads[fs].max_delta_e = threads[fs].max_delta_e.max(de);
-        }
         let mut layers = vec![w.background.report];
         layers.extend(w.foreground.map(|f| f.report));
         region_reports.push(RegionReport {
             number: r.number,
             label: r.label.clone(),
             area_mm2: r.region.area(),
-            flat: w.s2.is_none(),
-            s1: w.s1.hex(),
-            s2: w.s2.map(|c| c.hex()),
-            background_thread: bs,
+            flat: a.foreground.is_none(),
+            background_thread: slot(a.background),
             foreground_thread: a.foreground.map(slot),
-            background_delta_e: bg_de,
-            foreground_delta_e: fg_de,
-            foreground_share: w.foreground_share,
+            predicted_delta_e: w.prediction.mean,
+            predicted_delta_e_p90: w.prediction.p90,
+            foreground_share: w.prediction.foreground_share,
             layers,
-            tone_ms: w.tone_ms,
+            look_ms: w.look_ms,
             field_ms: w.field_ms,
         });
     }

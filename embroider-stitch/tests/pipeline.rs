@@ -172,7 +172,7 @@ fn bad_region_is_named() {
         .with_source_name("tiny.json");
     let e = convert(&doc, &params(30.0), &mut |_| {}).unwrap_err();
     let msg = e.to_string();
-    assert!(msg.starts_with("tiny.json: region-2: tone: "), "{msg}");
+    assert!(msg.starts_with("tiny.json: region-2: colours: "), "{msg}");
 }
 
 #[test]

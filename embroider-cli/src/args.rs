@@ -61,6 +61,9 @@ pub struct ConvertArgs {
     /// Write a PNG preview of the stitches.
     #[arg(long)]
     pub preview: Option<PathBuf>,
+    /// Write the image (cropped to the regions) and the PNG preview side by side.
+    #[arg(long, value_name = "FILE.png")]
+    pub preview_compare: Option<PathBuf>,
     /// Write an SVG preview of the stitches.
     #[arg(long)]
     pub svg: Option<PathBuf>,

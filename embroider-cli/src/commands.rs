@@ -7,7 +7,7 @@ use embroider_color::{BUILTIN_CATALOGUES, Catalogue};
 use embroider_fields::{DesignOptions, LabelmeDocument};
 use embroider_stitch::{
     Design, Format, PipelineOutput, PipelineParams, PreviewParams, Progress, StitchHistogram,
-    convert, demo_document, render_svg, write_png,
+    convert, demo_document, encode_png, render_compare, render_svg, write_png,
 };
 use serde_json::json;
 
@@ -25,8 +25,13 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 }
 
 /// What to write besides the machine files.
+/// `--preview-compare`: the file, the decoded image and the regions' pixel box
+/// `(x0, y0, x1, y1)`.
+type Compare<'a> = (&'a Path, embroider_color::RgbImage, (u32, u32, u32, u32));
+
 struct Extras<'a> {
     preview: Option<&'a Path>,
+    compare: Option<Compare<'a>>,
     svg: Option<&'a Path>,
     report: Option<&'a Path>,
 }
@@ -69,25 +74,52 @@ fn run_convert(a: &ConvertArgs) -> anyhow::Result<()> {
     if let Some(p) = &a.svg {
         require_extension(p, "svg", "--svg")?;
     }
+    if let Some(p) = &a.preview_compare {
+        require_extension(p, "png", "--preview-compare")?;
+    }
     if let Some(p) = &a.report {
         require_extension(p, "json", "--report")?;
     }
     let params = a.params()?;
-    let extras = Extras {
-        preview: a.preview.as_deref(),
-        svg: a.svg.as_deref(),
-        report: a.report.as_deref(),
-    };
     for p in formats
         .iter()
         .map(|(p, _)| p.as_path())
-        .chain(extras.preview)
-        .chain(extras.svg)
-        .chain(extras.report)
+        .chain(a.preview.as_deref())
+        .chain(a.preview_compare.as_deref())
+        .chain(a.svg.as_deref())
+        .chain(a.report.as_deref())
     {
         check_folder(p)?;
     }
     let doc = LabelmeDocument::from_path(&a.design)?;
+    let compare = match &a.preview_compare {
+        None => None,
+        Some(p) => {
+            let design = doc.to_design(&DesignOptions {
+                size_mm: params.size_mm,
+            })?;
+            let image = embroider_color::decode_image(&design.image_bytes()?)?;
+            let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+            for r in &design.regions {
+                for &v in r.region.vertices() {
+                    let q = design.transform.to_px(v);
+                    (x0, y0, x1, y1) = (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y));
+                }
+            }
+            let px = |v: f64| v.max(0.0).min(f64::from(u32::MAX)) as u32;
+            Some((
+                p.as_path(),
+                image,
+                (px(x0.floor()), px(y0.floor()), px(x1.ceil()), px(y1.ceil())),
+            ))
+        }
+    };
+    let extras = Extras {
+        preview: a.preview.as_deref(),
+        compare,
+        svg: a.svg.as_deref(),
+        report: a.report.as_deref(),
+    };
     let out = run_pipeline(&doc, &params, a.quiet)?;
     write_all(&out, &formats, &extras)?;
     if a.json {
@@ -149,6 +181,17 @@ fn write_all(
             Box::new(move || {
                 let mut bytes = Vec::new();
                 write_png(design, &PreviewParams::default(), &mut bytes)?;
+                Ok(bytes)
+            }),
+        ));
+    }
+    if let Some((p, image, crop)) = &extras.compare {
+        jobs.push((
+            p,
+            Box::new(move || {
+                let img = render_compare(design, image, *crop, &PreviewParams::default())?;
+                let mut bytes = Vec::new();
+                encode_png(&img, &mut bytes)?;
                 Ok(bytes)
             }),
         ));
@@ -231,6 +274,7 @@ fn summary(out: &PipelineOutput, formats: &[(PathBuf, Format)], extras: &Extras<
         .iter()
         .map(|(p, _)| p.as_path())
         .chain(extras.preview)
+        .chain(extras.compare.as_ref().map(|c| c.0))
         .chain(extras.svg)
         .chain(extras.report)
     {
@@ -260,6 +304,7 @@ fn run_demo(a: &DemoArgs) -> anyhow::Result<()> {
     let preview = a.out.join("demo-preview.png");
     let extras = Extras {
         preview: Some(&preview),
+        compare: None,
         svg: None,
         report: None,
     };

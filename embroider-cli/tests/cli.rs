@@ -154,6 +154,50 @@ fn convert_to_every_format_and_inspect() {
 }
 
 #[test]
+fn preview_compare_puts_the_image_beside_the_preview() {
+    let (dir, design) = demo("compare");
+    let (png, both) = (dir.join("p.png"), dir.join("both.png"));
+    let out = run(&[
+        "convert",
+        s(&design),
+        "--size-mm",
+        "30",
+        "-o",
+        s(&dir.join("p.pes")),
+        "--preview",
+        s(&png),
+        "--preview-compare",
+        s(&both),
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dims = |p: &Path| {
+        let b = std::fs::read(p).unwrap();
+        assert!(b.starts_with(b"\x89PNG"));
+        // IHDR: width and height, big-endian, at bytes 16..24.
+        let be = |k: usize| u32::from_be_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]);
+        (be(16), be(20))
+    };
+    let (pw, ph) = dims(&png);
+    let (bw, bh) = dims(&both);
+    assert_eq!(bh, ph);
+    // The demo's regions span about 3:2 of the image, so the picture adds about the
+    // preview's own width.
+    assert!(bw > pw + pw / 2, "{bw} vs {pw}");
+    let bad = run(&[
+        "convert",
+        s(&design),
+        "--preview-compare",
+        s(&dir.join("x.jpg")),
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
 fn output_does_not_depend_on_the_thread_count() {
     let (dir, design) = demo("threads");
     let mut bytes = Vec::new();

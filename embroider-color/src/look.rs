@@ -33,9 +33,9 @@ use image::RgbImage;
 #[non_exhaustive]
 pub struct LookParams {
     /// Standard deviation, in image pixels, of the blur that stands for the eye mixing
-    /// neighbouring threads (the colour statistics are taken on the blurred pixels; the
-    /// tone is not blurred). Default: 0 (none); the pipeline passes 1 mm in pixels, the
-    /// scale at which `../shared/tools/score.py` compares a design with its image.
+    /// neighbouring threads (the colour statistics and the tone are taken on the blurred
+    /// pixels). Default: 0 (none); the pipeline passes 1 mm in pixels, the scale at which
+    /// `../shared/tools/score.py` compares a design with its image.
     pub blur_px: f64,
     /// A second thread is used only when it lowers the region's mean predicted CIEDE2000
     /// by more than this. Default: 1.0 (half the usual just-noticeable difference of
@@ -44,6 +44,13 @@ pub struct LookParams {
     pub two_thread_margin: f64,
     /// Threads in the all-pairs shortlist of [`RegionLook::menu`]. Default: 40.
     pub shortlist: usize,
+    /// How far the sewn coverage misses the coverage asked for, where the foreground
+    /// covers half the cloth (less towards 0 and 1: `noise * 2 sqrt(t (1 - t))`). The
+    /// predicted error of a pixel is the mean at `t` minus and plus that much, so pairs
+    /// whose coverage errors show less (lower contrast, denser lines) win. Default: 0.08,
+    /// the mean coverage error measured on the feather, the eagle and the generated
+    /// gradients (`cov_mae_img` 0.06 to 0.09, `docs/color.md`); 0 predicts exact coverage.
+    pub coverage_noise: f64,
 }
 
 impl LookParams {
@@ -52,11 +59,18 @@ impl LookParams {
         blur_px: 0.0,
         two_thread_margin: 1.0,
         shortlist: 40,
+        coverage_noise: 0.08,
     };
 
     /// With [`LookParams::blur_px`] set.
     pub fn with_blur_px(mut self, blur_px: f64) -> LookParams {
         self.blur_px = blur_px;
+        self
+    }
+
+    /// With [`LookParams::coverage_noise`] set.
+    pub fn with_coverage_noise(mut self, noise: f64) -> LookParams {
+        self.coverage_noise = noise;
         self
     }
 
@@ -71,6 +85,7 @@ impl LookParams {
         require_range("blur_px", self.blur_px, 0.0, 10_000.0)?;
         require_range("two_thread_margin", self.two_thread_margin, 0.0, 100.0)?;
         require_range("shortlist", self.shortlist as f64, 2.0, 4096.0)?;
+        require_range("coverage_noise", self.coverage_noise, 0.0, 0.5)?;
         Ok(())
     }
 }
@@ -120,6 +135,8 @@ struct Samples {
     lab: Vec<[f64; 3]>,
     /// Weights summing to 1.
     w: Vec<f64>,
+    /// [`LookParams::coverage_noise`].
+    noise: f64,
 }
 
 /// Bins per channel of the fine samples (on the square root of linear light, which is
@@ -134,7 +151,11 @@ const MAX_REFINE_SAMPLES: usize = 32;
 
 impl Samples {
     /// Bins `colors` (linear light; `None` for pixels not taken) at `levels` per channel.
-    fn binned<'a>(colors: impl Iterator<Item = &'a [f32; 3]>, levels: usize) -> Samples {
+    fn binned<'a>(
+        colors: impl Iterator<Item = &'a [f32; 3]>,
+        levels: usize,
+        noise: f64,
+    ) -> Samples {
         let mut sums = vec![[0.0f64; 4]; levels * levels * levels];
         let q = |v: f32| ((f64::from(v).max(0.0).sqrt() * levels as f64) as usize).min(levels - 1);
         let mut total = 0.0;
@@ -151,6 +172,7 @@ impl Samples {
             lin: Vec::new(),
             lab: Vec::new(),
             w: Vec::new(),
+            noise,
         };
         for s in sums.iter().filter(|s| s[3] > 0.0) {
             let lin = [s[0] / s[3], s[1] / s[3], s[2] / s[3]];
@@ -175,6 +197,7 @@ impl Samples {
             lin: order.iter().map(|&k| self.lin[k]).collect(),
             lab: order.iter().map(|&k| self.lab[k]).collect(),
             w: order.iter().map(|&k| self.w[k] / total).collect(),
+            noise: self.noise,
         }
     }
 
@@ -195,10 +218,19 @@ impl Samples {
     fn each_pair_error(&self, b: &[f64; 3], f: &[f64; 3], mut out: impl FnMut(usize, f64, f64)) {
         let d = [f[0] - b[0], f[1] - b[1], f[2] - b[2]];
         let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let mix = |t: f64| lab([b[0] + t * d[0], b[1] + t * d[1], b[2] + t * d[2]]);
         for (k, c) in self.lin.iter().enumerate() {
             let t = coverage(c, b, &d, dd);
-            let m = [b[0] + t * d[0], b[1] + t * d[1], b[2] + t * d[2]];
-            out(k, t, ciede2000(&self.lab[k], &lab(m)));
+            let e = if self.noise > 0.0 && t > 0.0 && t < 1.0 {
+                // The sewn coverage misses `t` by about `noise` (most where the lines are
+                // half the cloth, none at 0 and 1): the mean error at `t -+ delta`.
+                let delta = self.noise * 2.0 * (t * (1.0 - t)).sqrt();
+                0.5 * (ciede2000(&self.lab[k], &mix((t - delta).max(0.0)))
+                    + ciede2000(&self.lab[k], &mix((t + delta).min(1.0))))
+            } else {
+                ciede2000(&self.lab[k], &mix(t))
+            };
+            out(k, t, e);
         }
     }
 
@@ -223,7 +255,8 @@ fn coverage(c: &[f64; 3], b: &[f64; 3], d: &[f64; 3], dd: f64) -> f64 {
 #[derive(Debug, Clone)]
 pub struct RegionLook {
     mask: PixelMask,
-    /// Denoised linear-light colour of every box pixel (meaningful inside the mask).
+    /// Denoised and blurred linear-light colour of every box pixel (meaningful inside the
+    /// mask).
     colors: Vec<[f32; 3]>,
     /// Fine samples of the statistics pixels (blurred), for final scores.
     fine: Samples,
@@ -261,20 +294,24 @@ impl RegionLook {
         } else {
             mask.clone()
         };
-        let blurred = if look.blur_px > 0.0 {
+        // The tone, too, comes from the blurred colours: thread lines 0.4 to 4 mm apart
+        // cannot sew finer detail, and following it only adds sinks and connectors
+        // (measured in docs/color.md).
+        let colors = if look.blur_px > 0.0 {
             masked_blur(&colors, &mask, look.blur_px)
         } else {
-            colors.clone()
+            colors
         };
         let taken = || {
-            blurred
+            colors
                 .iter()
                 .zip(stats.inside())
                 .filter(|(_, s)| **s)
                 .map(|(c, _)| c)
         };
-        let fine = Samples::binned(taken(), FINE_LEVELS);
-        let search = Samples::binned(taken(), SEARCH_LEVELS).heaviest(MAX_SEARCH_SAMPLES);
+        let fine = Samples::binned(taken(), FINE_LEVELS, look.coverage_noise);
+        let search = Samples::binned(taken(), SEARCH_LEVELS, look.coverage_noise)
+            .heaviest(MAX_SEARCH_SAMPLES);
         let refine = search.heaviest(MAX_REFINE_SAMPLES);
         Ok(RegionLook {
             mask,
@@ -638,12 +675,12 @@ impl RegionLook {
     }
 
     /// The share `t` of `fg` over `bg` at every pixel: the coverage that reproduces the
-    /// pixel's (denoised, unblurred) colour with the two threads mixed in linear light,
+    /// pixel's (denoised, blurred) colour with the two threads mixed in linear light,
     /// clipped to `[0, 1]`. The grid has the layout of
     /// [`RegionTone::tone`](crate::RegionTone::tone) (pixel units, the region's box plus
-    /// 2 nodes on every side, a ring of neighbour means, NaN beyond). Also returns the mean
-    /// `t` over the region.
-    pub fn tone(&self, bg: Color, fg: Color) -> (ScalarGrid, f64) {
+    /// 2 nodes on every side, a ring of neighbour means, NaN beyond). The mean `t` is
+    /// [`Prediction::foreground_share`].
+    pub fn tone(&self, bg: Color, fg: Color) -> ScalarGrid {
         let (w, h) = (self.mask.width() as usize, self.mask.height() as usize);
         let (gw, gh) = (w + 4, h + 4);
         let b = bg.linear;
@@ -667,15 +704,6 @@ impl RegionLook {
                 });
             }
         });
-        let inside = self.mask.inside();
-        let sum: f64 = self
-            .colors
-            .iter()
-            .zip(inside)
-            .filter(|(_, s)| **s)
-            .map(|(c, _)| tone_of(c))
-            .sum();
-        let share = sum / self.mask.count().max(1) as f64;
         let spec = GridSpec {
             origin: pt(
                 f64::from(self.mask.x0()) - 1.5,
@@ -685,7 +713,7 @@ impl RegionLook {
             nx: gw,
             ny: gh,
         };
-        (ScalarGrid { spec, values }, share)
+        ScalarGrid { spec, values }
     }
 }
 
@@ -958,7 +986,7 @@ mod tests {
                 bilateral: None,
                 ..ToneParams::default()
             },
-            &LookParams::default(),
+            &LookParams::default().with_coverage_noise(0.0),
         )
         .unwrap();
         let (b, f) = look.exact_pair();
@@ -992,14 +1020,16 @@ mod tests {
             &LookParams::default(),
         )
         .unwrap();
-        let (grid, share) = look.tone(Color::from_srgb8(c1), Color::from_srgb8(c2));
+        let (a, b) = (Color::from_srgb8(c1), Color::from_srgb8(c2));
+        let grid = look.tone(a, b);
+        let share = look.predict(a, Some(b)).foreground_share;
         for (x, &t) in ts.iter().enumerate() {
             let v = grid.sample(pt(x as f64 + 0.5, 5.5)).unwrap();
             assert!((v - t).abs() < 0.02, "x {x}: {v} vs {t}");
         }
         assert!((share - 0.5).abs() < 0.02);
         // Swapping the threads gives 1 - t.
-        let (swapped, _) = look.tone(Color::from_srgb8(c2), Color::from_srgb8(c1));
+        let swapped = look.tone(b, a);
         let p = pt(10.5, 5.5);
         assert!((swapped.sample(p).unwrap() + grid.sample(p).unwrap() - 1.0).abs() < 1e-6);
     }

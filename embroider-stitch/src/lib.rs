@@ -58,4 +58,7 @@ pub use pipeline::{
     demo_document,
 };
 pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
-pub use preview::{MAX_PREVIEW_PIXELS, PreviewParams, render_png, render_svg, write_png};
+pub use preview::{
+    MAX_PREVIEW_PIXELS, PreviewParams, encode_png, render_compare, render_png, render_svg,
+    write_png,
+};

@@ -40,7 +40,7 @@ use crate::{
 
 /// The built-in chart [`Palette::default`] names: the one that gave the lowest predicted
 /// colour error on the test designs (table in `docs/color.md`).
-pub const DEFAULT_PALETTE: &str = "brother";
+pub const DEFAULT_PALETTE: &str = "isacord";
 
 /// Where the threads come from.
 #[derive(Debug, Clone, PartialEq)]
@@ -548,7 +548,7 @@ fn foreground_work(
     let foreground = match fg {
         None => None,
         Some(fg) => {
-            let (mut grid, _) = p.look.tone(bg, fg);
+            let mut grid = p.look.tone(bg, fg);
             grid.spec.origin = transform.to_mm(grid.spec.origin);
             grid.spec.spacing *= transform.mm_per_px;
             let density = RasterDensity::from_tone(grid, b).map_err(|e| format!("density: {e}"))?;

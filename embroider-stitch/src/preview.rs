@@ -264,7 +264,47 @@ fn draw_segment(img: &mut RgbImage, a: Point, b: Point, r: f64, rgb: [u8; 3]) {
 
 /// Renders the PNG preview ([`render_png`]) and encodes it to `w`.
 pub fn write_png(design: &Design, params: &PreviewParams, w: impl Write) -> Result<(), Error> {
-    let img = render_png(design, params)?;
+    encode_png(&render_png(design, params)?, w)
+}
+
+/// The picture `image` (cropped to `crop` = `(x0, y0, x1, y1)` in pixels, clamped to the
+/// image) scaled to the preview's height, and the PNG preview of `design` to its right:
+/// the picture and what will be sewn, side by side, in the threads' own colours.
+pub fn render_compare(
+    design: &Design,
+    image: &RgbImage,
+    crop: (u32, u32, u32, u32),
+    params: &PreviewParams,
+) -> Result<RgbImage, Error> {
+    let right = render_png(design, params)?;
+    let (x0, y0) = (
+        crop.0.min(image.width() - 1),
+        crop.1.min(image.height() - 1),
+    );
+    let (x1, y1) = (
+        crop.2.clamp(x0 + 1, image.width()),
+        crop.3.clamp(y0 + 1, image.height()),
+    );
+    let part = image::imageops::crop_imm(image, x0, y0, x1 - x0, y1 - y0).to_image();
+    let h = right.height();
+    let w =
+        ((f64::from(part.width()) * f64::from(h) / f64::from(part.height())).round() as u32).max(1);
+    if (f64::from(w) + f64::from(right.width())) * f64::from(h) > MAX_PREVIEW_PIXELS as f64 {
+        return Err(Error::PreviewTooLarge {
+            width: u64::from(w) + u64::from(right.width()),
+            height: u64::from(h),
+            limit: MAX_PREVIEW_PIXELS,
+        });
+    }
+    let left = image::imageops::resize(&part, w, h, image::imageops::FilterType::Triangle);
+    let mut out = RgbImage::from_pixel(w + right.width(), h, image::Rgb(params.fabric));
+    image::imageops::replace(&mut out, &left, 0, 0);
+    image::imageops::replace(&mut out, &right, i64::from(w), 0);
+    Ok(out)
+}
+
+/// Encodes an RGB image as PNG.
+pub fn encode_png(img: &RgbImage, w: impl Write) -> Result<(), Error> {
     image::codecs::png::PngEncoder::new(w)
         .write_image(
             img.as_raw(),

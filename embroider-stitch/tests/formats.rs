@@ -101,6 +101,10 @@ fn write_read_write_is_byte_identical_and_read_equals_quantized() {
             let q = f.quantize(&d).unwrap();
             assert_eq!(read.stitches, q.stitches, "{f}");
             assert_eq!(read.threads.len(), d.threads.len(), "{f}");
+            if f == Format::Pes {
+                assert_eq!(read.threads, d.threads);
+                assert_eq!(read.name, d.name);
+            }
             assert_eq!(read.stitches.last().map(|s| s.command), Some(Command::End));
             assert!(read.validate().is_ok());
         }
@@ -166,6 +170,141 @@ fn golden_bytes() {
         let r = f.read(&golden[..]).unwrap();
         assert_eq!(r.stitches, f.quantize(&tiny()).unwrap().stitches);
     }
+}
+
+#[test]
+fn reads_pes_version_1_and_bare_pec() {
+    // What our writer wrote before version 6 (see the fixture's README): palette threads.
+    let v1 = std::fs::read(fixture("golden/tiny-v1.pes")).unwrap();
+    assert_eq!(&v1[..8], b"#PES0001");
+    let r = Format::Pes.read(&v1[..]).unwrap();
+    assert_eq!(r.stitches, Format::Pes.quantize(&tiny()).unwrap().stitches);
+    assert_eq!(r.name, "tiny");
+    let chart = Catalogue::brother_pec();
+    for (got, want) in r.threads.iter().zip(&tiny().threads) {
+        assert_eq!(got, &chart.threads[chart.nearest_rgb(want.rgb).unwrap()]);
+    }
+    // The PEC block of a version 6 file on its own is a PEC file: same stitches, palette
+    // threads.
+    let v6 = write(Format::Pes, &tiny());
+    let pec = u32::from_le_bytes([v6[8], v6[9], v6[10], v6[11]]) as usize;
+    let mut bare = b"#PEC0001".to_vec();
+    bare.extend_from_slice(&v6[pec..]);
+    let p = Format::Pes.read(&bare[..]).unwrap();
+    assert_eq!(p.stitches, r.stitches);
+    assert_eq!(p.threads, r.threads);
+    // Written again, both are version 6 files with the palette threads.
+    assert_eq!(write(Format::Pes, &p), write(Format::Pes, &r));
+}
+
+/// A thread of a maker's chart that the Brother palette does not have, with a name outside
+/// ASCII.
+fn polyneon() -> Thread {
+    Thread {
+        brand: "Madeira Polyneon".into(),
+        code: "1681".into(),
+        name: "Crème Brûlée".into(),
+        rgb: [233, 190, 142],
+    }
+}
+
+#[test]
+fn pes_keeps_threads_outside_the_pec_chart() {
+    let chart = Catalogue::brother_pec();
+    let nearest = &chart.threads[chart.nearest_rgb(polyneon().rgb).unwrap()];
+    assert_ne!(
+        nearest.rgb,
+        polyneon().rgb,
+        "the test thread must be off the chart"
+    );
+    let mut d = tiny();
+    d.threads[1] = polyneon();
+    let bytes = write(Format::Pes, &d);
+    let r = Format::Pes.read(&bytes[..]).unwrap();
+    assert_eq!(r.threads, d.threads);
+    assert_eq!(r.threads[1].rgb, [233, 190, 142]);
+    assert_eq!(r.threads[1].brand, "Madeira Polyneon");
+    assert_eq!(r.threads[1].code, "1681");
+    assert_eq!(r.threads[1].name, "Crème Brûlée");
+    assert_eq!(write(Format::Pes, &r), bytes);
+    // The PEC block still names the nearest palette colour for the machines.
+    let pec = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
+    let k = chart.threads.iter().position(|t| t == nearest).unwrap();
+    assert_eq!(bytes[pec + 50], chart.indices[k].unwrap());
+    // Strings longer than the format's 255 bytes are cut at a character boundary.
+    let mut long = polyneon();
+    long.name = "é".repeat(200); // 400 bytes
+    long.code = "7".repeat(300);
+    d.threads[1] = long;
+    let r = Format::Pes.read(&write(Format::Pes, &d)[..]).unwrap();
+    assert_eq!(r.threads[1].name, "é".repeat(127));
+    assert_eq!(r.threads[1].code, "7".repeat(255));
+    assert_eq!(write(Format::Pes, &r), write(Format::Pes, &d));
+}
+
+#[test]
+fn truncated_pes_v6_headers_are_errors() {
+    let bytes = write(Format::Pes, &tiny());
+    let pec = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
+    // Every cut inside the design header or the thread list names what it cut. They end at
+    // byte 137: 92 bytes up to the thread count ("tiny" is 5), 2 for it, then 21 and 22 for
+    // the threads (empty code, colour, 5 fixed bytes, name, "custom", empty chart).
+    assert_eq!(&bytes[92..94], &[2, 0]);
+    assert_eq!(&bytes[137..143], &[1, 0, 0xFF, 0xFF, 0, 0]);
+    for n in 12..137 {
+        match Format::Pes.read(&bytes[..n]) {
+            Err(Error::Truncated { what, len, .. }) => {
+                assert!(what.starts_with("PES "), "{n}: {what}");
+                assert_eq!(len as usize, n);
+            }
+            other => panic!("{n}: {other:?}"),
+        }
+    }
+    let e = Format::Pes.read(&bytes[..100]).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("PES: file ends at byte 100 but PES "),
+        "{e}"
+    );
+    // Cuts after the list, up to the PEC header, fail at the PEC header.
+    for n in 137..pec + 528 {
+        assert!(
+            matches!(Format::Pes.read(&bytes[..n]), Err(Error::Truncated { .. })),
+            "{n}"
+        );
+    }
+}
+
+#[test]
+fn reads_pes_v6_written_by_pyembroidery() {
+    let d = Format::Pes
+        .read(&std::fs::read(fixture("pyembroidery/sample-v6.pes")).unwrap()[..])
+        .unwrap();
+    let v1 = Format::Pes
+        .read(&std::fs::read(fixture("pyembroidery/sample.pes")).unwrap()[..])
+        .unwrap();
+    assert_eq!(d.stitches, v1.stitches);
+    // pyembroidery's threads: colour, description and catalogue number, no brand.
+    let got: Vec<(String, &str, &str, &str)> = d
+        .threads
+        .iter()
+        .map(|t| {
+            let hex = format!("#{:02x}{:02x}{:02x}", t.rgb[0], t.rgb[1], t.rgb[2]);
+            (hex, t.name.as_str(), t.code.as_str(), t.brand.as_str())
+        })
+        .collect();
+    assert_eq!(
+        got,
+        [
+            ("#e01e1e".to_string(), "red", "1", ""),
+            ("#1ea03c".to_string(), "green", "2", ""),
+            ("#1e3cc8".to_string(), "blue", "3", ""),
+        ]
+    );
+    // Our version 6 file of what we read keeps it.
+    let again = Format::Pes.read(&write(Format::Pes, &d)[..]).unwrap();
+    assert_eq!(again.threads, d.threads);
+    assert_eq!(again.stitches, Format::Pes.quantize(&d).unwrap().stitches);
 }
 
 #[test]
@@ -305,16 +444,15 @@ fn reads_files_written_by_pyembroidery() {
 #[test]
 fn palette_formats_return_chart_threads() {
     let d = varied();
-    for (f, chart) in [
-        (Format::Pes, Catalogue::brother_pec()),
-        (Format::Jef, Catalogue::janome_jef()),
-    ] {
-        let r = f.read(&write(f, &d)[..]).unwrap();
-        for (got, want) in r.threads.iter().zip(&d.threads) {
-            let k = chart.nearest_rgb(want.rgb).unwrap();
-            assert_eq!(got, &chart.threads[k], "{f}");
-        }
+    let chart = Catalogue::janome_jef();
+    let r = Format::Jef.read(&write(Format::Jef, &d)[..]).unwrap();
+    for (got, want) in r.threads.iter().zip(&d.threads) {
+        let k = chart.nearest_rgb(want.rgb).unwrap();
+        assert_eq!(got, &chart.threads[k]);
     }
+    // PES version 6 stores the threads themselves.
+    let r = Format::Pes.read(&write(Format::Pes, &d)[..]).unwrap();
+    assert_eq!(r.threads, d.threads);
     for f in [Format::Dst, Format::Exp] {
         let r = f.read(&write(f, &d)[..]).unwrap();
         assert_eq!(r.threads.len(), 3);
@@ -329,6 +467,14 @@ fn designs_without_threads_or_stitches_are_written() {
     for f in Format::ALL {
         let r = f.read(&write(f, &d)[..]).unwrap();
         assert_eq!(r.threads.len(), 2, "{f}");
+        if f == Format::Pes {
+            // The thread list names what the PEC block does: black.
+            assert!(
+                r.threads.iter().all(|t| t.name == "Black"),
+                "{:?}",
+                r.threads
+            );
+        }
         let empty = f.read(&write(f, &Design::default())[..]).unwrap();
         assert_eq!(empty.stitches.len(), 1, "{f}");
         assert_eq!(empty.threads.len(), 1, "{f}");
@@ -506,8 +652,74 @@ fn config(seed: u64) -> Config {
     }
 }
 
+/// `s` cut to the 255 bytes a PES string holds, at a character boundary.
+fn pes_string(s: &str) -> &str {
+    let mut n = s.len().min(255);
+    while !s.is_char_boundary(n) {
+        n -= 1;
+    }
+    &s[..n]
+}
+
+fn any_thread() -> impl Strategy<Value = Thread> {
+    (".{0,40}", ".{0,300}", ".{0,300}", any::<[u8; 3]>()).prop_map(|(brand, code, name, rgb)| {
+        Thread {
+            brand,
+            code,
+            name,
+            rgb,
+        }
+    })
+}
+
 proptest! {
     #![proptest_config(config(0x5eed_f0a7))]
+
+    #[test]
+    fn pes_keeps_any_thread(
+        threads in prop::collection::vec(any_thread(), 1..6),
+        name in ".{0,300}",
+    ) {
+        let mut d = Design::new(name, threads.clone());
+        for k in 0..threads.len() {
+            if k > 0 {
+                d.color_change();
+            }
+            d.stitch_to(pt(k as f64, 1.0));
+        }
+        let bytes = write(Format::Pes, &d);
+        let r = Format::Pes.read(&bytes[..]).unwrap();
+        prop_assert_eq!(&write(Format::Pes, &r), &bytes);
+        prop_assert_eq!(r.threads.len(), threads.len());
+        for (got, want) in r.threads.iter().zip(&threads) {
+            prop_assert_eq!(got.rgb, want.rgb);
+            prop_assert_eq!(got.brand.as_str(), pes_string(&want.brand));
+            prop_assert_eq!(got.code.as_str(), pes_string(&want.code));
+            prop_assert_eq!(got.name.as_str(), pes_string(&want.name));
+        }
+        prop_assert!(r.name.len() <= 255 && r.name.chars().all(|c| (' '..='~').contains(&c)));
+    }
+
+    #[test]
+    fn pes_reader_never_panics_on_damaged_headers(
+        d in design(),
+        edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..8),
+        cut in any::<prop::sample::Index>(),
+    ) {
+        let mut bytes = write(Format::Pes, &d);
+        let pec = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
+        // Edits in the PES section only (after the signature and the PEC offset), where the
+        // thread list is.
+        for (i, v) in &edits {
+            bytes[12 + i.index(pec - 12)] = *v;
+        }
+        for input in [&bytes[..], &bytes[..12 + cut.index(pec - 12)]] {
+            match Format::Pes.read(input) {
+                Ok(r) => prop_assert!(r.validate().is_ok()),
+                Err(e) => prop_assert!(!matches!(e, Error::Io(_)), "{}", e),
+            }
+        }
+    }
 
     #[test]
     fn random_designs_round_trip_through_every_format(d in design()) {

@@ -34,7 +34,9 @@ pub enum Format {
     Dst,
     /// Melco EXP (read by Bernina): headerless 2-byte records, +-12.7 mm per record.
     Exp,
-    /// Brother PES version 1 with its PEC block: 7- or 12-bit deltas, +-204.7 mm per record.
+    /// Brother PES version 6 with its PEC block: the threads' RGB, code, name and brand in the
+    /// PES header, Brother palette indices and 7- or 12-bit deltas (+-204.7 mm per record) in
+    /// the PEC block.
     Pes,
     /// Janome JEF: binary header with Janome palette indices, 2-byte records, +-12.7 mm.
     Jef,

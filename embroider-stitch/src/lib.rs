@@ -4,7 +4,7 @@
 //! section 3.5), planning needle points along it ([`plan_stitches`], with lock stitches) and
 //! appending layers to a design ([`add_layer`]); the [`Design`] model (threads, colour
 //! blocks and stitch records in design millimetres, y down) and the machine formats that
-//! read and write it: Tajima DST, Melco EXP, Brother PES (version 1 with its PEC block) and
+//! read and write it: Tajima DST, Melco EXP, Brother PES (version 6 with its thread list, and its PEC block) and
 //! Janome JEF; SVG and PNG previews ([`render_svg`], [`render_png`]). The
 //! whole-design pipeline ([`convert`]) ties them together and measures the result in a
 //! quality [`Report`].

@@ -205,6 +205,31 @@ impl Samples {
         self.w.len()
     }
 
+    /// The weighted mean and main axis (unit vector; power iteration on the covariance) of
+    /// the samples in linear light.
+    fn main_axis(&self) -> ([f64; 3], [f64; 3]) {
+        let mean: [f64; 3] =
+            std::array::from_fn(|c| self.lin.iter().zip(&self.w).map(|(l, w)| w * l[c]).sum());
+        let mut cov = [[0.0f64; 3]; 3];
+        for (l, w) in self.lin.iter().zip(&self.w) {
+            for a in 0..3 {
+                for b in 0..3 {
+                    cov[a][b] += w * (l[a] - mean[a]) * (l[b] - mean[b]);
+                }
+            }
+        }
+        let mut axis = [1.0f64, 1.0, 1.0];
+        for _ in 0..100 {
+            let v: [f64; 3] = std::array::from_fn(|a| (0..3).map(|b| cov[a][b] * axis[b]).sum());
+            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            if n <= 1e-15 {
+                break;
+            }
+            axis = v.map(|x| x / n);
+        }
+        (mean, axis)
+    }
+
     /// Mean predicted error of one colour.
     fn single_error(&self, c_lab: &[f64; 3]) -> f64 {
         self.lab
@@ -491,28 +516,7 @@ impl RegionLook {
         let budget = self.params.shortlist;
         let mut out: Vec<usize> = by_single.iter().take(budget / 4).copied().collect();
         let s = &self.search;
-        // The main axis of the samples in linear light (weighted power iteration).
-        let mean = (0..3).map(|c| s.lin.iter().zip(&s.w).map(|(l, w)| w * l[c]).sum::<f64>());
-        let mean: Vec<f64> = mean.collect();
-        let mut cov = [[0.0f64; 3]; 3];
-        for (l, w) in s.lin.iter().zip(&s.w) {
-            for a in 0..3 {
-                for b in 0..3 {
-                    cov[a][b] += w * (l[a] - mean[a]) * (l[b] - mean[b]);
-                }
-            }
-        }
-        let mut axis = [1.0f64, 1.0, 1.0];
-        for _ in 0..50 {
-            let v: Vec<f64> = (0..3)
-                .map(|a| (0..3).map(|b| cov[a][b] * axis[b]).sum())
-                .collect();
-            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            if n <= 1e-15 {
-                break;
-            }
-            axis = [v[0] / n, v[1] / n, v[2] / n];
-        }
+        let (mean, axis) = s.main_axis();
         let proj = |c: &[f64; 3]| (0..3).map(|k| (c[k] - mean[k]) * axis[k]).sum::<f64>();
         // Anchor colours: samples at weighted quantiles along the axis.
         let mut order: Vec<usize> = (0..s.len()).collect();
@@ -592,25 +596,7 @@ impl RegionLook {
     /// the segment fits the pixels.
     pub fn exact_pair(&self) -> (Color, Color) {
         let s = &self.fine;
-        let mean: [f64; 3] =
-            std::array::from_fn(|c| s.lin.iter().zip(&s.w).map(|(l, w)| w * l[c]).sum());
-        let mut cov = [[0.0f64; 3]; 3];
-        for (l, w) in s.lin.iter().zip(&s.w) {
-            for a in 0..3 {
-                for b in 0..3 {
-                    cov[a][b] += w * (l[a] - mean[a]) * (l[b] - mean[b]);
-                }
-            }
-        }
-        let mut axis = [1.0f64, 1.0, 1.0];
-        for _ in 0..100 {
-            let v: [f64; 3] = std::array::from_fn(|a| (0..3).map(|b| cov[a][b] * axis[b]).sum());
-            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            if n <= 1e-15 {
-                break;
-            }
-            axis = v.map(|x| x / n);
-        }
+        let (mean, axis) = s.main_axis();
         let proj = |c: &[f64; 3]| (0..3).map(|k| (c[k] - mean[k]) * axis[k]).sum::<f64>();
         let mut order: Vec<usize> = (0..s.len()).collect();
         order.sort_by(|&a, &b| proj(&s.lin[a]).total_cmp(&proj(&s.lin[b])).then(a.cmp(&b)));

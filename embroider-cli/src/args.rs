@@ -76,7 +76,8 @@ pub struct ConvertArgs {
     /// Thread width, in mm (background line spacing).
     #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
     pub thread_mm: f64,
-    /// Regulariser slider, 0 (direction) to 1 (density); default: the paper's weights (1/6).
+    /// Regulariser slider, 0 (direction) to 1 (density); default 0.5 (the paper's weights are
+    /// 1/6).
     #[arg(long, allow_negative_numbers = true)]
     pub trade_off: Option<f64>,
     /// Threads: a built-in chart (`embroider palettes` lists them), exact (the image's

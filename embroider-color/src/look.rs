@@ -38,9 +38,10 @@ pub struct LookParams {
     /// `../shared/tools/score.py` compares a design with its image.
     pub blur_px: f64,
     /// A second thread is used only when it lowers the region's mean predicted CIEDE2000
-    /// by more than this. Default: 1.0 (half the usual just-noticeable difference of
-    /// about 2: a foreground layer costs a colour change and sewing time, so it must
-    /// show).
+    /// by more than this. Default: 0.5 (a quarter of the usual just-noticeable difference
+    /// of about 2: a foreground layer costs a colour change and sewing time, so it must
+    /// show; at 1.0 the eagle's white head, shaded grey, was sewn in one flat grey: 3.5
+    /// `dE00_lin` against 2.3 with its two threads).
     pub two_thread_margin: f64,
     /// Threads in the all-pairs shortlist of [`RegionLook::menu`]. Default: 40.
     pub shortlist: usize,
@@ -57,7 +58,7 @@ impl LookParams {
     /// The defaults, as a constant.
     pub const DEFAULT: LookParams = LookParams {
         blur_px: 0.0,
-        two_thread_margin: 1.0,
+        two_thread_margin: 0.5,
         shortlist: 40,
         coverage_noise: 0.08,
     };

@@ -54,8 +54,8 @@ pub use metrics::{
     density_error, direction_error,
 };
 pub use pipeline::{
-    DEFAULT_PALETTE, Palette, PipelineOutput, PipelineParams, Progress, SewingOrder, convert,
-    demo_document,
+    DEFAULT_PALETTE, DEFAULT_TRADE_OFF, Palette, PipelineOutput, PipelineParams, Progress,
+    SewingOrder, convert, demo_document,
 };
 pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
 pub use preview::{

@@ -110,6 +110,13 @@ impl SewingOrder {
     }
 }
 
+/// The pipeline's regulariser slider, [`PipelineParams::trade_off`]: 1/2, `w_den / w_dir =
+/// 1000`. Measured with `../shared/tools/score.py` at the paper's 1/6 and here (feather
+/// 99 mm, `dE00_lin` region-2 / region-3): 4.57 / 3.88 against 3.03 / 3.09, with the
+/// share of foreground stitch length more than 30 degrees off the strokes' direction
+/// unchanged (5.2 % / 5.6 % against 5.1 % / 5.5 %). See `docs/color.md`.
+pub const DEFAULT_TRADE_OFF: f64 = 0.5;
+
 /// Parameters of [`convert`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct PipelineParams {
@@ -121,7 +128,9 @@ pub struct PipelineParams {
     /// 5 mm.
     pub thread_mm: f64,
     /// The regulariser's slider (paper §3.4, Figure 7), 0 favouring direction, 1 density.
-    /// Default: 1/6, the paper's weights (`Weights::default().trade_off()`).
+    /// Default: [`DEFAULT_TRADE_OFF`], 1/2 (`w_den / w_dir = 1000`, Figure 7's second
+    /// panel), not the paper's 1/6: lines spaced as the density asks are what makes the
+    /// sewn colour match the picture, and the direction barely moves (`docs/color.md`).
     pub trade_off: f64,
     /// Thread source. Default: [`Palette::default`], the chart [`DEFAULT_PALETTE`].
     pub palette: Palette,
@@ -157,7 +166,7 @@ impl Default for PipelineParams {
         PipelineParams {
             size_mm: 100.0,
             thread_mm: 0.4,
-            trade_off: Weights::default().trade_off(),
+            trade_off: DEFAULT_TRADE_OFF,
             palette: Palette::default(),
             max_threads: 10,
             background_angle_deg: 90.0,
@@ -787,7 +796,7 @@ mod tests {
     fn params_reject_absurd_values() {
         let ok = PipelineParams::default();
         assert!(ok.validate().is_ok());
-        assert!((ok.trade_off - 1.0 / 6.0).abs() < 1e-12);
+        assert_eq!(ok.trade_off, DEFAULT_TRADE_OFF);
         for bad in [
             PipelineParams {
                 thread_mm: 0.0,

@@ -1,5 +1,6 @@
 //! The error type of `embroider-fields`.
 
+use std::borrow::Cow;
 use std::path::PathBuf;
 
 /// What can go wrong while reading a Labelme file, building a design from it, or building a
@@ -41,7 +42,7 @@ pub enum Error {
     },
     /// The JSON is valid but is not shaped like a Labelme document (a missing `shapes`, a
     /// string where a number belongs, ...), outside any one shape.
-    #[error("{source_name}: not a labelme document: {reason}{}", at(.position))]
+    #[error("{source_name}: not a labelme document: {}{}", shorten_to(.reason, 300), at(.position))]
     Format {
         /// The file.
         source_name: String,
@@ -51,7 +52,7 @@ pub enum Error {
         position: Option<(usize, usize)>,
     },
     /// A shape has the wrong JSON types (points that are not pairs of numbers, ...).
-    #[error("{source_name}: shape {index} ({label}): {reason}{}", at(.position))]
+    #[error("{source_name}: shape {index} ({}): {}{}", shorten(.label), shorten_to(.reason, 300), at(.position))]
     ShapeFormat {
         /// The file.
         source_name: String,
@@ -66,7 +67,7 @@ pub enum Error {
     },
     /// A label looks like `region-<N>` or `direction-<N>` but its number is malformed
     /// (a leading zero, or too large).
-    #[error("{source_name}: shape {index} ({label}): {reason}")]
+    #[error("{source_name}: shape {index} ({}): {reason}", shorten(.label))]
     MalformedLabel {
         /// The file.
         source_name: String,
@@ -80,7 +81,9 @@ pub enum Error {
     /// A region drawn as something other than a polygon, or a stroke drawn as something
     /// other than a line or line strip.
     #[error(
-        "{source_name}: shape {index} ({label}): a {role} must be drawn as {expected}, not as shape_type {shape_type:?}"
+        "{source_name}: shape {index} ({}): a {role} must be drawn as {expected}, not as shape_type {:?}",
+        shorten(.label),
+        shorten(.shape_type)
     )]
     WrongShapeType {
         /// The file.
@@ -99,7 +102,9 @@ pub enum Error {
     /// A polygon with fewer than 3 points, a line without exactly 2 or a line strip with
     /// fewer than 2.
     #[error(
-        "{source_name}: shape {index} ({label}): {shape_type} has {count} {}; {expected}",
+        "{source_name}: shape {index} ({}): {} has {count} {}; {expected}",
+        shorten(.label),
+        shorten(.shape_type),
         points_word(.count)
     )]
     PointCount {
@@ -118,7 +123,8 @@ pub enum Error {
     },
     /// A coordinate is not finite or lies more than [`crate::MAX_COORDINATE_PX`] from 0.
     #[error(
-        "{source_name}: shape {index} ({label}): point {point} ({x}, {y}) px is not a finite coordinate within 1e6 px"
+        "{source_name}: shape {index} ({}): point {point} ({x}, {y}) px is not a finite coordinate within 1e6 px",
+        shorten(.label)
     )]
     BadCoordinate {
         /// The file.
@@ -146,7 +152,8 @@ pub enum Error {
     },
     /// Two polygons carry the same `region-<N>` label.
     #[error(
-        "{source_name}: shape {index} ({label}): duplicate region label, shape {first} has it too"
+        "{source_name}: shape {index} ({}): duplicate region label, shape {first} has it too",
+        shorten(.label)
     )]
     DuplicateRegion {
         /// The file.
@@ -160,7 +167,8 @@ pub enum Error {
     },
     /// A `direction-<N>` stroke whose region `N` does not exist.
     #[error(
-        "{source_name}: shape {index} ({label}): stroke for region {region}, but no polygon is labelled region-{region}"
+        "{source_name}: shape {index} ({}): stroke for region {region}, but no polygon is labelled region-{region}",
+        shorten(.label)
     )]
     MissingRegion {
         /// The file.
@@ -174,7 +182,8 @@ pub enum Error {
     },
     /// A region with no stroke of non-zero length that reaches into it.
     #[error(
-        "{source_name}: shape {index} ({label}): region has no usable direction stroke ({zero_length} of zero length, {outside} outside the region); draw a line labelled direction-{region} inside it"
+        "{source_name}: shape {index} ({}): region has no usable direction stroke ({zero_length} of zero length, {outside} outside the region); draw a line labelled direction-{region} inside it",
+        shorten(.label)
     )]
     NoUsableStrokes {
         /// The file.
@@ -200,7 +209,7 @@ pub enum Error {
     },
     /// A region outline is invalid once in millimetres (vertex indices count the vertices
     /// left after dropping repeated points).
-    #[error("{source_name}: shape {index} ({label}): {outline}")]
+    #[error("{source_name}: shape {index} ({}): {outline}", shorten(.label))]
     Outline {
         /// The file.
         source_name: String,
@@ -300,14 +309,47 @@ fn json_kind(truncated: &bool) -> &'static str {
 }
 
 fn missing_image(image_path: &str, looked_at: &Option<PathBuf>) -> String {
+    let quoted = shorten(image_path);
     match (image_path.is_empty(), looked_at) {
         (true, _) => "no image: imagePath is empty and no imageData is embedded".to_owned(),
+        // Resolving looks for a regular file, so a folder (`"."`, say) is "missing" too:
+        // say what it is rather than "not found".
+        (false, Some(p)) if p.is_dir() => format!(
+            "no image: imagePath '{quoted}' is a directory ({}) and no imageData is embedded",
+            p.display()
+        ),
+        (false, Some(p)) if p.exists() => format!(
+            "no image: imagePath '{quoted}' is not a regular file ({}) and no imageData is embedded",
+            p.display()
+        ),
         (false, Some(p)) => format!(
-            "no image: {image_path} not found at {} and no imageData is embedded",
+            "no image: {quoted} not found at {} and no imageData is embedded",
             p.display()
         ),
         (false, None) => format!(
-            "no image: {image_path} cannot be resolved (no folder known for the document) and no imageData is embedded"
+            "no image: {quoted} cannot be resolved (no folder known for the document) and no imageData is embedded"
         ),
+    }
+}
+
+/// How many characters of a user's value (a label, a path written in the document) a
+/// message quotes before cutting it.
+pub const MESSAGE_VALUE_CHARS: usize = 60;
+
+/// A user's value as quoted in a message: cut to [`MESSAGE_VALUE_CHARS`] characters with an
+/// ellipsis and the full length, so a 100,000-character label does not make a 200 KB line.
+pub fn shorten(value: &str) -> Cow<'_, str> {
+    shorten_to(value, MESSAGE_VALUE_CHARS)
+}
+
+/// [`shorten`] with another limit, in characters.
+pub fn shorten_to(value: &str, max_chars: usize) -> Cow<'_, str> {
+    match value.char_indices().nth(max_chars) {
+        None => Cow::Borrowed(value),
+        Some((cut, _)) => Cow::Owned(format!(
+            "{}... ({} characters)",
+            &value[..cut],
+            value.chars().count()
+        )),
     }
 }

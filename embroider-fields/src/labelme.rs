@@ -759,13 +759,15 @@ impl ShapeRole {
         if digits.len() > 1 && trimmed.len() < digits.len() {
             let canonical = if trimmed.is_empty() { "0" } else { trimmed };
             return Err(format!(
-                "label number {digits} has a leading zero; write {prefix}-{canonical}"
+                "label number {} has a leading zero; write {prefix}-{}",
+                crate::error::shorten(digits),
+                crate::error::shorten(canonical)
             ));
         }
-        digits
-            .parse::<u32>()
-            .map(make)
-            .map_err(|_| format!("label number {digits} is too large (at most {})", u32::MAX))
+        digits.parse::<u32>().map(make).map_err(|_| {
+            let digits = crate::error::shorten(digits);
+            format!("label number {digits} is too large (at most {})", u32::MAX)
+        })
     }
 
     /// The label this role is written with (`Other` has none).
@@ -839,7 +841,8 @@ impl fmt::Display for IgnoredShape {
         write!(
             f,
             "shape {} ({}): ignored: the label is neither region-<N> nor direction-<N>",
-            self.index, self.label
+            self.index,
+            crate::error::shorten(&self.label)
         )
     }
 }

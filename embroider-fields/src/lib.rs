@@ -44,7 +44,7 @@ mod raster;
 mod strokes;
 
 pub use analytic::{AnalyticDensity, AnalyticDirection, AnalyticFlow, RAMP_MIN_DENSITY};
-pub use error::Error;
+pub use error::{Error, MESSAGE_VALUE_CHARS, shorten, shorten_to};
 pub use labelme::{
     DesignOptions, DesignRegion, DocumentBuilder, DropReason, DroppedStroke, IgnoredShape,
     ImageSource, LABELME_VERSION, LabelmeDesign, LabelmeDocument, MAX_COORDINATE_PX,

@@ -1,6 +1,7 @@
 //! Command-line arguments (clap derive) and their translation into library parameters, in
 //! one place: [`ConvertArgs::params`].
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -158,7 +159,11 @@ pub fn parse() -> Result<Cli, ExitCode> {
                 {
                     first = format!("{first} {next}");
                 }
-                eprintln!("embroider: {first} (see embroider --help)");
+                // Nothing more can be reported when stderr itself is closed.
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "embroider: {first} (see embroider --help)"
+                );
                 Err(ExitCode::from(2))
             }
         },
@@ -189,6 +194,17 @@ impl ConvertArgs {
     }
 }
 
+impl ConvertArgs {
+    /// The palette file `--palette` names, if it names one (not a built-in chart or `exact`).
+    pub fn palette_file(&self) -> Option<&std::path::Path> {
+        match self.palette.as_str() {
+            "exact" => None,
+            name if Catalogue::builtin(name).is_some() => None,
+            path => Some(std::path::Path::new(path)),
+        }
+    }
+}
+
 impl DemoArgs {
     /// The library parameters of the demo: the defaults at `--size-mm`, validated.
     pub fn params(&self) -> anyhow::Result<PipelineParams> {
@@ -214,6 +230,8 @@ fn read_palette(path: &str) -> anyhow::Result<Catalogue> {
             BUILTIN_CATALOGUES.join(", ")
         )));
     }
+    // A FIFO or a device would block or never end: only a regular file of bounded size.
+    crate::output::check_input(p, crate::output::MAX_PALETTE_BYTES, "a palette file")?;
     // The palette errors name the file already.
     Ok(read_palette_path(p)?)
 }

@@ -12,7 +12,10 @@ use embroider_stitch::{
 use serde_json::json;
 
 use crate::args::{Cli, Command, ConvertArgs, DemoArgs, InspectArgs, PalettesArgs, usage};
-use crate::output::{Outputs, check_folder};
+use crate::output::{
+    MAX_DESIGN_BYTES, MAX_MACHINE_BYTES, Outputs, check_folder, check_input, outln,
+};
+use embroider_cli::paths::{Role, find_conflict};
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
@@ -80,18 +83,25 @@ fn run_convert(a: &ConvertArgs) -> anyhow::Result<()> {
     if let Some(p) = &a.report {
         require_extension(p, "json", "--report")?;
     }
-    let params = a.params()?;
-    for p in formats
-        .iter()
-        .map(|(p, _)| p.as_path())
-        .chain(a.preview.as_deref())
-        .chain(a.preview_compare.as_deref())
-        .chain(a.svg.as_deref())
-        .chain(a.report.as_deref())
-    {
-        check_folder(p)?;
+    // No output may be an input or another output (docs/cli.md, "Paths and outputs"): the
+    // design and a palette file first, before anything is read; the image once the design
+    // says where it is.
+    let outputs = convert_outputs(a);
+    let mut inputs = vec![Role::new("the input design", &a.design)];
+    if let Some(p) = a.palette_file() {
+        inputs.push(Role::new("the --palette file", p));
     }
+    refuse_conflicts(&inputs, &outputs)?;
+    let params = a.params()?;
+    check_input(&a.design, MAX_DESIGN_BYTES, "a design")?;
     let doc = LabelmeDocument::from_path(&a.design)?;
+    if let Ok(embroider_fields::ImageSource::File(image)) = doc.image_source() {
+        inputs.push(Role::new("the design's image", image));
+        refuse_conflicts(&inputs, &outputs)?;
+    }
+    for out in &outputs {
+        check_folder(&out.path)?;
+    }
     let compare = match &a.preview_compare {
         None => None,
         Some(p) => {
@@ -123,11 +133,35 @@ fn run_convert(a: &ConvertArgs) -> anyhow::Result<()> {
     let out = run_pipeline(&doc, &params, a.quiet)?;
     write_all(&out, &formats, &extras)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&out.report)?);
+        outln!("{}", serde_json::to_string_pretty(&out.report)?)?;
     } else if !a.quiet {
-        summary(&out, &formats, &extras);
+        summary(&out, &formats, &extras)?;
     }
     Ok(())
+}
+
+/// Every file `convert` writes, with the option that names it.
+fn convert_outputs(a: &ConvertArgs) -> Vec<Role> {
+    let mut v: Vec<Role> = a.outputs.iter().map(|p| Role::new("-o", p)).collect();
+    for (option, path) in [
+        ("--preview", &a.preview),
+        ("--preview-compare", &a.preview_compare),
+        ("--svg", &a.svg),
+        ("--report", &a.report),
+    ] {
+        if let Some(p) = path {
+            v.push(Role::new(option, p));
+        }
+    }
+    v
+}
+
+/// A usage error when an output is an input or another output.
+fn refuse_conflicts(inputs: &[Role], outputs: &[Role]) -> anyhow::Result<()> {
+    match find_conflict(inputs, outputs) {
+        Some(c) => Err(usage(c.to_string())),
+        None => Ok(()),
+    }
 }
 
 fn run_pipeline(
@@ -238,9 +272,13 @@ fn write_all(
     staged.commit()
 }
 
-fn summary(out: &PipelineOutput, formats: &[(PathBuf, Format)], extras: &Extras<'_>) {
+fn summary(
+    out: &PipelineOutput,
+    formats: &[(PathBuf, Format)],
+    extras: &Extras<'_>,
+) -> anyhow::Result<()> {
     let r = &out.report;
-    println!(
+    outln!(
         "{}: {} regions, {:.1} x {:.1} mm, {} stitches, {} threads, {} colour changes, {} trims, {:.0} ms",
         r.source,
         r.regions.len(),
@@ -251,7 +289,7 @@ fn summary(out: &PipelineOutput, formats: &[(PathBuf, Format)], extras: &Extras<
         r.counts.color_changes,
         r.counts.trims,
         r.timings.total_ms
-    );
+    )?;
     let thread = |i: usize| {
         let t = &r.threads[i];
         format!("{} {} {} {}", t.brand, t.code, t.name, t.hex)
@@ -261,14 +299,14 @@ fn summary(out: &PipelineOutput, formats: &[(PathBuf, Format)], extras: &Extras<
             || "one thread".to_owned(),
             |f| format!("{} at {:.0} %", thread(f), 100.0 * g.foreground_share),
         );
-        println!(
+        outln!(
             "  {}: predicted dE00 {:.1} (p90 {:.1}); {} under {}",
             g.label,
             g.predicted_delta_e,
             g.predicted_delta_e_p90,
             thread(g.background_thread),
             fg
-        );
+        )?;
     }
     for p in formats
         .iter()
@@ -278,8 +316,9 @@ fn summary(out: &PipelineOutput, formats: &[(PathBuf, Format)], extras: &Extras<
         .chain(extras.svg)
         .chain(extras.report)
     {
-        println!("  wrote {}", p.display());
+        outln!("  wrote {}", p.display())?;
     }
+    Ok(())
 }
 
 fn run_demo(a: &DemoArgs) -> anyhow::Result<()> {
@@ -292,6 +331,21 @@ fn run_demo(a: &DemoArgs) -> anyhow::Result<()> {
         .image_bytes()?
         .into_owned();
     let json_path = a.out.join("demo.json");
+    let names = [
+        "demo.json",
+        "demo.png",
+        "demo.dst",
+        "demo.pes",
+        "demo-preview.png",
+    ];
+    let outputs: Vec<Role> = names
+        .iter()
+        .map(|n| Role::new("demo output", a.out.join(n)))
+        .collect();
+    refuse_conflicts(&[], &outputs)?;
+    for out in &outputs {
+        check_folder(&out.path)?;
+    }
     let out = run_pipeline(&doc, &params, a.quiet)?;
     let mut staged = Outputs::default();
     staged.stage(&json_path, doc.to_json_string()?.as_bytes())?;
@@ -310,11 +364,11 @@ fn run_demo(a: &DemoArgs) -> anyhow::Result<()> {
     };
     write_all(&out, &formats, &extras)?;
     if !a.quiet {
-        summary(&out, &formats, &extras);
-        println!(
+        summary(&out, &formats, &extras)?;
+        outln!(
             "  design {} (convert it with: embroider convert)",
             json_path.display()
-        );
+        )?;
     }
     Ok(())
 }
@@ -336,16 +390,21 @@ fn run_inspect(a: &InspectArgs) -> anyhow::Result<()> {
         ))
     })?;
     let name = a.file.display().to_string();
+    check_input(&a.file, MAX_MACHINE_BYTES, "a machine file")?;
     let file = std::fs::File::open(&a.file).with_context(|| format!("{name}: cannot read"))?;
+    // The size was checked; the cap also holds if the file grows meanwhile.
     let design = format
-        .read(std::io::BufReader::new(file))
+        .read(std::io::BufReader::new(std::io::Read::take(
+            file,
+            MAX_MACHINE_BYTES,
+        )))
         .with_context(|| name.clone())?;
     let value = design_json(&name, format, &design);
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        outln!("{}", serde_json::to_string_pretty(&value)?)?;
     } else {
         let c = design.counts();
-        println!(
+        outln!(
             "{name}: {} \"{}\", {} stitches, {} jumps, {} trims, {} colour changes",
             format.name(),
             design.name,
@@ -353,9 +412,9 @@ fn run_inspect(a: &InspectArgs) -> anyhow::Result<()> {
             c.jumps,
             c.trims,
             c.color_changes
-        );
+        )?;
         if let Some(b) = design.bounds() {
-            println!(
+            outln!(
                 "  extent ({:.1}, {:.1}) to ({:.1}, {:.1}) mm: {:.1} x {:.1} mm",
                 b.min.x,
                 b.min.y,
@@ -363,14 +422,19 @@ fn run_inspect(a: &InspectArgs) -> anyhow::Result<()> {
                 b.max.y,
                 b.max.x - b.min.x,
                 b.max.y - b.min.y
-            );
+            )?;
         }
         if let Some(l) = design.stitch_lengths() {
             let h = StitchHistogram::from_design(&design);
-            println!(
+            outln!(
                 "  stitch length {:.2} to {:.2} mm, mean {:.2} mm, {} under 0.3 mm, {} over 7 mm, thread {:.0} mm",
-                l.min, l.max, l.mean, h.below_0_3_mm, h.above_7_mm, l.total
-            );
+                l.min,
+                l.max,
+                l.mean,
+                h.below_0_3_mm,
+                h.above_7_mm,
+                l.total
+            )?;
         }
         for b in design.color_blocks() {
             let n = b
@@ -379,15 +443,15 @@ fn run_inspect(a: &InspectArgs) -> anyhow::Result<()> {
                 .filter(|s| s.command == embroider_stitch::Command::Stitch)
                 .count();
             match b.thread {
-                Some(t) => println!(
+                Some(t) => outln!(
                     "  block {}: {} {} {} {}, {n} stitches",
                     b.index + 1,
                     t.brand,
                     t.code,
                     t.name,
                     t.hex()
-                ),
-                None => println!("  block {}: {n} stitches", b.index + 1),
+                )?,
+                None => outln!("  block {}: {n} stitches", b.index + 1)?,
             }
         }
     }
@@ -425,6 +489,7 @@ fn design_json(name: &str, format: Format, design: &Design) -> serde_json::Value
 }
 
 fn inspect_labelme(a: &InspectArgs) -> anyhow::Result<()> {
+    check_input(&a.file, MAX_DESIGN_BYTES, "a design")?;
     let doc = LabelmeDocument::from_path(&a.file)?;
     let design = doc.to_design(&DesignOptions::default())?;
     let image = match &design.image {
@@ -456,28 +521,28 @@ fn inspect_labelme(a: &InspectArgs) -> anyhow::Result<()> {
             "ignored_shapes": design.ignored.len(),
             "dropped_strokes": design.dropped_strokes.iter().map(|d| d.to_string()).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else {
-        println!(
+        outln!(
             "{}: labelme design, {} regions, image {image}, {:.4} mm/px at 100 mm",
             a.file.display(),
             design.regions.len(),
             design.transform.mm_per_px
-        );
+        )?;
         for r in &design.regions {
-            println!(
+            outln!(
                 "  {}: {} vertices, {:.0} mm^2, {} strokes",
                 r.label,
                 r.region.vertices().len(),
                 r.region.area(),
                 r.strokes.len()
-            );
+            )?;
         }
         for d in &design.dropped_strokes {
-            println!("  {d}");
+            outln!("  {d}")?;
         }
         for s in &design.ignored {
-            println!("  {s}");
+            outln!("  {s}")?;
         }
     }
     Ok(())
@@ -500,13 +565,13 @@ fn run_palettes(a: &PalettesArgs) -> anyhow::Result<()> {
                 })
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        outln!("{}", serde_json::to_string_pretty(&v)?)?;
     } else {
         for c in &catalogues {
             let brand = c.threads.first().map_or("", |t| t.brand.as_str());
-            println!("{:<18} {:>3} threads  {brand}", c.name, c.len());
+            outln!("{:<18} {:>3} threads  {brand}", c.name, c.len())?;
         }
-        println!("also: exact (the image's own colours) or a palette file (.gpl or .csv)");
+        outln!("also: exact (the image's own colours) or a palette file (.gpl or .csv)")?;
     }
     Ok(())
 }

@@ -88,6 +88,16 @@ impl FileKey {
                     Some(p) if !p.as_os_str().is_empty() => p,
                     _ => Path::new("."),
                 };
+                // `x/` or `x/.` for an existing file `x`: writing would go to `x`'s name.
+                let base = dir.join(name);
+                if base.as_os_str() != path.as_os_str()
+                    && let Ok(meta) = std::fs::metadata(&base)
+                {
+                    return FileKey {
+                        path: std::fs::canonicalize(&base).unwrap_or_else(|_| lexical(&base)),
+                        inode: inode(&meta),
+                    };
+                }
                 std::fs::canonicalize(dir)
                     .map(|d| d.join(name))
                     .unwrap_or_else(|_| lexical(path))

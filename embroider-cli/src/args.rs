@@ -140,9 +140,19 @@ pub fn parse() -> Result<Cli, ExitCode> {
             clap::error::ErrorKind::DisplayHelp
             | clap::error::ErrorKind::DisplayVersion
             | clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-                // Printing help can only fail on a closed stdout; nothing to report then.
-                let _ = e.print();
-                Err(ExitCode::SUCCESS)
+                // A closed pipe (`embroider --help | head -1`) ends quietly, as for data;
+                // any other failure (a full disk) is reported.
+                match e.print() {
+                    Err(io) if io.kind() != std::io::ErrorKind::BrokenPipe => {
+                        let _ = writeln!(
+                            std::io::stderr(),
+                            "embroider: {}",
+                            crate::output::StdoutError(io)
+                        );
+                        Err(ExitCode::FAILURE)
+                    }
+                    _ => Err(ExitCode::SUCCESS),
+                }
             }
             _ => {
                 // clap's message spans lines; keep its first sentence (and what a trailing

@@ -246,7 +246,9 @@ fn closed_stdout(dir: &Path, args: &[&str]) {
 #[test]
 fn a_full_or_closed_stdout_does_not_panic() {
     let dir = demo("stdout");
-    let runs: [&[&str]; 6] = [
+    let runs: [&[&str]; 8] = [
+        &["--help"],
+        &["convert", "--help"],
         &["palettes"],
         &["palettes", "--json"],
         &["inspect", "demo.dst"],

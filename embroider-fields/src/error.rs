@@ -353,3 +353,19 @@ pub fn shorten_to(value: &str, max_chars: usize) -> Cow<'_, str> {
         )),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{shorten, shorten_to};
+
+    #[test]
+    fn long_values_are_cut_with_their_length() {
+        assert_eq!(shorten("region-1"), "region-1");
+        let long = "é".repeat(100_000);
+        let cut = shorten(&long);
+        assert!(cut.starts_with(&"é".repeat(60)), "{cut}");
+        assert!(cut.ends_with("... (100000 characters)"), "{cut}");
+        assert_eq!(shorten_to("abcdef", 3), "abc... (6 characters)");
+        assert_eq!(shorten_to("abc", 3), "abc");
+    }
+}

@@ -340,8 +340,9 @@ fn run_inspect(a: &InspectArgs) -> anyhow::Result<()> {
     let design = format
         .read(std::io::BufReader::new(file))
         .with_context(|| name.clone())?;
-    let value = design_json(&name, format, &design);
     if a.json {
+        // Built only when asked for: the tree costs a few KB per colour block.
+        let value = design_json(&name, format, &design);
         println!("{}", serde_json::to_string_pretty(&value)?);
     } else {
         let c = design.counts();

@@ -82,6 +82,17 @@ pub enum Error {
         /// Actual file length.
         len: u64,
     },
+    /// A file goes beyond one of the readers' limits: `MAX_FILE_BYTES`, `MAX_RECORDS` or
+    /// `MAX_COLOR_CHANGES` (far beyond any real design; see `docs/formats.md`).
+    #[error("{format}: more than {limit} {what} (the readers' limit for machine files)")]
+    ReaderLimit {
+        /// Format name.
+        format: &'static str,
+        /// What is counted ("bytes of input", "stitch records", "colour changes").
+        what: &'static str,
+        /// The limit.
+        limit: u64,
+    },
     /// The file does not have the format's signature or a header field is inconsistent.
     #[error("{format}: {reason}")]
     BadHeader {

@@ -43,7 +43,8 @@ pub use design::{
 };
 pub use error::Error;
 pub use formats::{
-    Format, read_dst, read_exp, read_jef, read_pes, write_dst, write_exp, write_jef, write_pes,
+    Format, MAX_COLOR_CHANGES, MAX_FILE_BYTES, MAX_RECORDS, read_dst, read_exp, read_jef, read_pes,
+    write_dst, write_exp, write_jef, write_pes,
 };
 pub use join::{
     JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, admissible, join_lines, join_lines_with,

@@ -193,7 +193,7 @@ pub fn write_dst(design: &Design, mut w: impl Write) -> Result<(), Error> {
 /// lines when present (placeholder threads otherwise). Tolerates a missing end record and a
 /// trailing partial record; sequin records are read as jumps.
 pub fn read_dst(r: impl Read) -> Result<Design, Error> {
-    let bytes = read_all(r)?;
+    let bytes = read_all(r, SPEC.name)?;
     if bytes.len() < HEADER_LEN {
         return Err(Error::Truncated {
             format: SPEC.name,
@@ -204,7 +204,7 @@ pub fn read_dst(r: impl Read) -> Result<Design, Error> {
     }
     let (name, palette) = parse_header(&bytes[..HEADER_LEN]);
     let body = &bytes[HEADER_LEN..];
-    let mut b = Builder::with_capacity(body.len() / 3 + 1);
+    let mut b = Builder::new(SPEC.name, body.len() / 3 + 1);
     let mut i = 0;
     while i + 3 <= body.len() {
         let rec = [body[i], body[i + 1], body[i + 2]];
@@ -214,24 +214,24 @@ pub fn read_dst(r: impl Read) -> Result<Design, Error> {
         if flags & 0xF3 == 0xF3 {
             break;
         } else if flags & 0xC3 == 0xC3 {
-            b.push(Command::ColorChange, 0, 0);
+            b.push(Command::ColorChange, 0, 0)?;
             if dx != 0 || dy != 0 {
-                b.push(Command::Jump, dx, dy);
+                b.push(Command::Jump, dx, dy)?;
             }
         } else if flags & 0xC3 == 0x43 {
             // Sequin mode toggle: we stitch no sequins; keep the move.
             if dx != 0 || dy != 0 {
-                b.push(Command::Jump, dx, dy);
+                b.push(Command::Jump, dx, dy)?;
             }
         } else if flags & 0x83 == 0x83 {
             if (dx, dy) == (2, 2) && is_trim(&body[i - 3..]) {
-                b.push(Command::Trim, 0, 0);
+                b.push(Command::Trim, 0, 0)?;
                 i += 6;
             } else {
-                b.push(Command::Jump, dx, dy);
+                b.push(Command::Jump, dx, dy)?;
             }
         } else {
-            b.push(Command::Stitch, dx, dy);
+            b.push(Command::Stitch, dx, dy)?;
         }
     }
     b.finish(name, palette)

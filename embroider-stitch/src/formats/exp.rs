@@ -42,13 +42,13 @@ pub fn write_exp(design: &Design, mut w: impl Write) -> Result<(), Error> {
 /// unknown escape or a partial record at the very end is ignored (some writers end files with
 /// one); an unknown escape with records after it is an error.
 pub fn read_exp(r: impl Read) -> Result<Design, Error> {
-    let bytes = read_all(r)?;
-    let mut b = Builder::with_capacity(bytes.len() / 2 + 1);
+    let bytes = read_all(r, SPEC.name)?;
+    let mut b = Builder::new(SPEC.name, bytes.len() / 2 + 1);
     let mut i = 0;
     while i + 2 <= bytes.len() {
         let (b0, b1) = (bytes[i], bytes[i + 1]);
         if b0 != 0x80 {
-            b.push(Command::Stitch, i64::from(b0 as i8), -i64::from(b1 as i8));
+            b.push(Command::Stitch, i64::from(b0 as i8), -i64::from(b1 as i8))?;
             i += 2;
             continue;
         }
@@ -60,13 +60,13 @@ pub fn read_exp(r: impl Read) -> Result<Design, Error> {
             -i64::from(bytes[i + 3] as i8),
         );
         match b1 {
-            0x80 => b.push(Command::Trim, 0, 0),
-            0x04 => b.push(Command::Jump, dx, dy),
-            0x02 => b.push(Command::Stitch, dx, dy),
+            0x80 => b.push(Command::Trim, 0, 0)?,
+            0x04 => b.push(Command::Jump, dx, dy)?,
+            0x02 => b.push(Command::Stitch, dx, dy)?,
             0x01 => {
-                b.push(Command::ColorChange, 0, 0);
+                b.push(Command::ColorChange, 0, 0)?;
                 if dx != 0 || dy != 0 {
-                    b.push(Command::Jump, dx, dy);
+                    b.push(Command::Jump, dx, dy)?;
                 }
             }
             _ if i + 4 == bytes.len() => break,

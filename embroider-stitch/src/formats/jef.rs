@@ -17,8 +17,8 @@ use std::io::{Read, Write};
 use embroider_color::Catalogue;
 
 use super::{
-    Builder, CHUNK, Op, Spec, chart_thread, flush_full, get_u32, machine, palette_indices, put_i32,
-    put_u32, read_all,
+    Builder, CHUNK, MAX_COLOR_CHANGES, Op, Spec, chart_thread, flush_full, get_u32, machine,
+    palette_indices, put_i32, put_u32, read_all,
 };
 use crate::Error;
 use crate::design::{Command, Design};
@@ -129,7 +129,7 @@ pub fn write_jef(design: &Design, mut w: impl Write) -> Result<(), Error> {
 /// carries a move becomes `ColorChange` then `Jump`. A missing end record and a trailing
 /// partial record are tolerated.
 pub fn read_jef(r: impl Read) -> Result<Design, Error> {
-    let bytes = read_all(r)?;
+    let bytes = read_all(r, SPEC.name)?;
     let truncated = |what, needed: usize| SPEC.truncated(what, needed, bytes.len());
     let (Some(offset), Some(colors)) = (get_u32(&bytes, 0), get_u32(&bytes, 24)) else {
         return Err(truncated("header", HEADER_LEN));
@@ -160,7 +160,8 @@ pub fn read_jef(r: impl Read) -> Result<Design, Error> {
         });
     }
     let chart = Catalogue::janome_jef();
-    let palette: Vec<_> = (0..colors)
+    // A design has at most `MAX_COLOR_CHANGES + 1` blocks: threads beyond are never used.
+    let palette: Vec<_> = (0..colors.min(MAX_COLOR_CHANGES + 1))
         .map(|k| {
             let v = get_u32(&bytes, HEADER_LEN + 4 * k).unwrap_or(0) as i32;
             let idx = u8::try_from(v).unwrap_or(0);
@@ -169,12 +170,12 @@ pub fn read_jef(r: impl Read) -> Result<Design, Error> {
         .collect();
 
     let body = &bytes[offset..];
-    let mut b = Builder::with_capacity(body.len() / 2 + 1);
+    let mut b = Builder::new(SPEC.name, body.len() / 2 + 1);
     let mut i = 0;
     while i + 2 <= body.len() {
         let (b0, b1) = (body[i], body[i + 1]);
         if b0 != 0x80 {
-            b.push(Command::Stitch, i64::from(b0 as i8), -i64::from(b1 as i8));
+            b.push(Command::Stitch, i64::from(b0 as i8), -i64::from(b1 as i8))?;
             i += 2;
             continue;
         }
@@ -187,14 +188,14 @@ pub fn read_jef(r: impl Read) -> Result<Design, Error> {
         let (dx, dy) = (i64::from(body[i + 2] as i8), -i64::from(body[i + 3] as i8));
         match b1 {
             0x02 if body[i..].starts_with(&TRIM_JUMPS) => {
-                b.push(Command::Trim, 0, 0);
+                b.push(Command::Trim, 0, 0)?;
                 i += 8;
             }
-            0x02 => b.push(Command::Jump, dx, dy),
+            0x02 => b.push(Command::Jump, dx, dy)?,
             0x01 => {
-                b.push(Command::ColorChange, 0, 0);
+                b.push(Command::ColorChange, 0, 0)?;
                 if dx != 0 || dy != 0 {
-                    b.push(Command::Jump, dx, dy);
+                    b.push(Command::Jump, dx, dy)?;
                 }
             }
             _ if i + 4 == body.len() => break,

@@ -161,9 +161,9 @@ impl Format {
     /// the file can store of them).
     pub fn quantize(self, design: &Design) -> Result<Design, Error> {
         let m = machine(design, &self.spec())?;
-        let mut b = Builder::with_capacity(design.stitches.len() + 1);
+        let mut b = Builder::unlimited(design.stitches.len() + 1);
         for r in m.records() {
-            b.push(r.op.command(), i64::from(r.dx), i64::from(r.dy));
+            b.push(r.op.command(), i64::from(r.dx), i64::from(r.dy))?;
         }
         let mut d = b.finish(String::new(), Vec::new())?;
         d.name = design.name.clone();
@@ -447,6 +447,33 @@ impl Iterator for Records<'_> {
     }
 }
 
+/// Largest machine file the readers accept, in bytes (64 MiB).
+///
+/// [`MAX_RECORDS`] records take at most 40 MB in any of the formats (DST 3 bytes a record,
+/// EXP, JEF and PES 2 to 4), so no design the readers accept needs a larger file; a real
+/// design of a few hundred thousand stitches is about 1 MB. The readers read at most this
+/// many bytes plus one, so an endless stream ends with [`Error::ReaderLimit`].
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+
+/// Most stitch records (of any command) the readers return: 10 million.
+///
+/// A large design has a few hundred thousand stitches, and a 10 million stitch design takes
+/// days to sew; the cap bounds a read design at 240 MB (24 bytes a record).
+pub const MAX_RECORDS: usize = 10_000_000;
+
+/// Most colour changes the readers accept in one file: 10,000.
+///
+/// A real design has at most a few hundred (a machine has 1 to 15 needles, and the headers
+/// count them in 3 decimal digits for DST and one byte for PEC). Each colour block gets a
+/// thread with three strings (about 200 bytes), so the cap keeps the threads of a read design
+/// under 2 MB however the file is made; a file declaring more threads than this has only its
+/// first `MAX_COLOR_CHANGES + 1` read.
+pub const MAX_COLOR_CHANGES: usize = 10_000;
+
+/// Records a reader reserves up front (1.5 MB); beyond that the list grows as records come,
+/// so memory follows the records actually read, not the file's length.
+const INITIAL_RECORDS: usize = 1 << 16;
+
 /// Builds a design from machine records while reading, in 0.1 mm units, y down.
 pub(crate) struct Builder {
     stitches: Vec<Stitch>,
@@ -454,29 +481,70 @@ pub(crate) struct Builder {
     y: i64,
     max_abs: i64,
     color_changes: usize,
+    /// Format name for the limit errors.
+    format: &'static str,
+    max_records: usize,
+    max_color_changes: usize,
 }
 
 impl Builder {
-    pub(crate) fn with_capacity(n: usize) -> Builder {
+    /// A builder for a reader of `format` that expects about `estimate` records: reserves
+    /// at most [`INITIAL_RECORDS`] of them and refuses more than [`MAX_RECORDS`] records or
+    /// [`MAX_COLOR_CHANGES`] colour changes.
+    pub(crate) fn new(format: &'static str, estimate: usize) -> Builder {
         Builder {
-            stitches: Vec::with_capacity(n),
+            stitches: Vec::with_capacity(estimate.min(INITIAL_RECORDS)),
             x: 0,
             y: 0,
             max_abs: 0,
             color_changes: 0,
+            format,
+            max_records: MAX_RECORDS,
+            max_color_changes: MAX_COLOR_CHANGES,
+        }
+    }
+
+    /// A builder without limits for `n` records, for a design already in memory.
+    pub(crate) fn unlimited(n: usize) -> Builder {
+        Builder {
+            stitches: Vec::with_capacity(n),
+            max_records: usize::MAX,
+            max_color_changes: usize::MAX,
+            ..Builder::new("design", 0)
         }
     }
 
     /// Appends a record; `Stitch` and `Jump` move by `(dx, dy)`, the others ignore it.
+    /// Fails beyond the builder's record and colour change limits.
     #[inline]
-    pub(crate) fn push(&mut self, command: Command, dx: i64, dy: i64) {
+    pub(crate) fn push(&mut self, command: Command, dx: i64, dy: i64) -> Result<(), Error> {
+        if self.stitches.len() >= self.max_records {
+            return Err(Error::ReaderLimit {
+                format: self.format,
+                what: "stitch records",
+                limit: self.max_records as u64,
+            });
+        }
+        if command == Command::ColorChange {
+            if self.color_changes >= self.max_color_changes {
+                return Err(Error::ReaderLimit {
+                    format: self.format,
+                    what: "colour changes",
+                    limit: self.max_color_changes as u64,
+                });
+            }
+            self.color_changes += 1;
+        }
+        self.record(command, dx, dy);
+        Ok(())
+    }
+
+    #[inline]
+    fn record(&mut self, command: Command, dx: i64, dy: i64) {
         if command.moves() {
             self.x += dx;
             self.y += dy;
             self.max_abs = self.max_abs.max(self.x.abs()).max(self.y.abs());
-        }
-        if command == Command::ColorChange {
-            self.color_changes += 1;
         }
         self.stitches.push(Stitch {
             x: self.x as f64 / 10.0,
@@ -512,7 +580,7 @@ impl Builder {
                 limit_mm: MAX_COORDINATE_MM,
             });
         }
-        self.push(Command::End, 0, 0);
+        self.record(Command::End, 0, 0);
         let blocks = self.color_blocks();
         palette.truncate(blocks);
         while palette.len() < blocks {
@@ -566,10 +634,18 @@ pub(crate) fn chart_thread(chart: &Catalogue, index: u8, block: usize) -> Thread
         .map_or_else(|| placeholder_thread(block), |k| chart.threads[k].clone())
 }
 
-/// Reads the whole input (machine files are small: a million stitches is a few MB).
-pub(crate) fn read_all(mut r: impl Read) -> Result<Vec<u8>, Error> {
+/// Reads the whole input, at most [`MAX_FILE_BYTES`] (a million stitches is a few MB):
+/// reads one byte more to tell, so an endless stream stops there.
+pub(crate) fn read_all(r: impl Read, format: &'static str) -> Result<Vec<u8>, Error> {
     let mut buf = Vec::new();
-    r.read_to_end(&mut buf)?;
+    r.take(MAX_FILE_BYTES + 1).read_to_end(&mut buf)?;
+    if buf.len() as u64 > MAX_FILE_BYTES {
+        return Err(Error::ReaderLimit {
+            format,
+            what: "bytes of input",
+            limit: MAX_FILE_BYTES,
+        });
+    }
     Ok(buf)
 }
 

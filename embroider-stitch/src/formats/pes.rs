@@ -54,8 +54,8 @@ use std::io::{Read, Write};
 use embroider_color::{Catalogue, Thread};
 
 use super::{
-    Builder, Machine, Op, Spec, chart_thread, get_u32, label, machine, palette_indices, put_f32,
-    put_i16, put_u16, put_u32, read_all,
+    Builder, MAX_COLOR_CHANGES, Machine, Op, Spec, chart_thread, get_u32, label, machine,
+    palette_indices, put_f32, put_i16, put_u16, put_u32, read_all,
 };
 use crate::Error;
 use crate::design::{Command, Design};
@@ -677,6 +677,9 @@ fn read_header(bytes: &[u8], pec: usize) -> Result<Option<PesHeader>, Error> {
     if r.end - r.at < needed {
         return Err(r.overrun(needed, THREADS));
     }
+    // A design has at most `MAX_COLOR_CHANGES + 1` blocks: the threads after them are
+    // never used, and nothing after the list is read.
+    let count = count.min(MAX_COLOR_CHANGES + 1);
     let mut threads = Vec::with_capacity(count);
     for _ in 0..count {
         let code = r.string(THREADS)?;
@@ -728,7 +731,7 @@ fn block_threads(list: Vec<Thread>, indices: &[u8], chart: &Catalogue) -> Vec<Th
 /// reads it. The name is the PES header's, else the PEC label. A trim-flagged record is a
 /// `Trim`, followed by a `Jump` when it moves.
 pub fn read_pes(r: impl Read) -> Result<Design, Error> {
-    let bytes = read_all(r)?;
+    let bytes = read_all(r, SPEC.name)?;
     let truncated = |what, needed: usize| SPEC.truncated(what, needed, bytes.len());
     if bytes.len() < 8 {
         return Err(truncated("signature", 8));
@@ -779,7 +782,7 @@ pub fn read_pes(r: impl Read) -> Result<Design, Error> {
     let end = (block + len).clamp(stitches_at, bytes.len());
     let data = &bytes[stitches_at..end];
 
-    let mut b = Builder::with_capacity(data.len() / 2 + 1);
+    let mut b = Builder::new(SPEC.name, data.len() / 2 + 1);
     let mut i = 0;
     // One value: (value, flags), and how many bytes it took.
     let value = |i: usize| -> Option<(i64, u8, usize)> {
@@ -801,7 +804,7 @@ pub fn read_pes(r: impl Read) -> Result<Design, Error> {
             break;
         }
         if v1 == 0xFE && data.get(i + 1) == Some(&0xB0) {
-            b.push(Command::ColorChange, 0, 0);
+            b.push(Command::ColorChange, 0, 0)?;
             i += 3;
             continue;
         }
@@ -812,14 +815,14 @@ pub fn read_pes(r: impl Read) -> Result<Design, Error> {
         i += nx + ny;
         let flags = fx | fy;
         if flags & TRIM_FLAG != 0 {
-            b.push(Command::Trim, 0, 0);
+            b.push(Command::Trim, 0, 0)?;
             if dx != 0 || dy != 0 {
-                b.push(Command::Jump, dx, dy);
+                b.push(Command::Jump, dx, dy)?;
             }
         } else if flags & JUMP_FLAG != 0 {
-            b.push(Command::Jump, dx, dy);
+            b.push(Command::Jump, dx, dy)?;
         } else {
-            b.push(Command::Stitch, dx, dy);
+            b.push(Command::Stitch, dx, dy)?;
         }
     }
     b.finish(name, palette)

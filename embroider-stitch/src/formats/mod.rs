@@ -784,6 +784,38 @@ mod tests {
     }
 
     #[test]
+    fn builder_refuses_records_beyond_its_limits() {
+        let mut b = Builder {
+            max_records: 3,
+            max_color_changes: 1,
+            ..Builder::new("TEST", usize::MAX)
+        };
+        assert!(b.stitches.capacity() <= INITIAL_RECORDS);
+        b.push(Command::Stitch, 1, 0).unwrap();
+        b.push(Command::ColorChange, 0, 0).unwrap();
+        let e = b.push(Command::ColorChange, 0, 0).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "TEST: more than 1 colour changes (the readers' limit for machine files)"
+        );
+        b.push(Command::Stitch, 1, 0).unwrap();
+        let e = b.push(Command::Stitch, 1, 0).unwrap_err();
+        assert!(matches!(
+            e,
+            Error::ReaderLimit {
+                what: "stitch records",
+                limit: 3,
+                ..
+            }
+        ));
+        // `End` comes on top of the limit.
+        let d = b.finish(String::new(), Vec::new()).unwrap();
+        assert_eq!(d.stitches.len(), 4);
+        assert_eq!(d.threads.len(), 2);
+        assert_eq!(MAX_RECORDS, 10_000_000);
+    }
+
+    #[test]
     fn extensions_and_labels() {
         assert_eq!(Format::from_extension(".PES"), Some(Format::Pes));
         assert_eq!(Format::from_extension("vp3"), None);

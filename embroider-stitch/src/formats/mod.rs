@@ -470,9 +470,10 @@ pub const MAX_RECORDS: usize = 10_000_000;
 /// first `MAX_COLOR_CHANGES + 1` read.
 pub const MAX_COLOR_CHANGES: usize = 10_000;
 
-/// Records a reader reserves up front (1.5 MB); beyond that the list grows as records come,
-/// so memory follows the records actually read, not the file's length.
-const INITIAL_RECORDS: usize = 1 << 16;
+/// Most records a reader reserves up front from the file's length (2^20, 24 MiB: a real
+/// design of up to a million records is read without growing the list); beyond that the
+/// list grows as records come, so memory follows the records actually read.
+const INITIAL_RECORDS: usize = 1 << 20;
 
 /// Builds a design from machine records while reading, in 0.1 mm units, y down.
 pub(crate) struct Builder {

@@ -8,6 +8,10 @@
 //! longer than the format's per-record limit is split into several records of the same kind
 //! on the straight line (a long stitch into shorter stitches, a long jump into jumps), never
 //! wrapped. Facts and conventions are collected in `docs/formats.md`.
+//!
+//! The readers bound what a file can cost: at most [`MAX_FILE_BYTES`] of input,
+//! [`MAX_RECORDS`] records and [`MAX_COLOR_CHANGES`] colour changes, far beyond any real
+//! design (the "Limits" section of `docs/formats.md`).
 
 use std::io::{Read, Write};
 use std::path::Path;
@@ -144,7 +148,9 @@ impl Format {
         }
     }
 
-    /// Reads a design in this format.
+    /// Reads a design in this format. Input beyond [`MAX_FILE_BYTES`], [`MAX_RECORDS`] or
+    /// [`MAX_COLOR_CHANGES`] is refused with [`Error::ReaderLimit`] (at most
+    /// `MAX_FILE_BYTES + 1` bytes are taken from `r`).
     pub fn read(self, r: impl Read) -> Result<Design, Error> {
         match self {
             Format::Dst => read_dst(r),

@@ -399,8 +399,9 @@ fn run_inspect(a: &InspectArgs) -> anyhow::Result<()> {
             MAX_MACHINE_BYTES,
         )))
         .with_context(|| name.clone())?;
-    let value = design_json(&name, format, &design);
     if a.json {
+        // Built only when asked for: the tree costs a few KB per colour block.
+        let value = design_json(&name, format, &design);
         outln!("{}", serde_json::to_string_pretty(&value)?)?;
     } else {
         let c = design.counts();

@@ -118,7 +118,9 @@ pub enum Error {
     },
     /// A coordinate is not finite or lies more than [`crate::MAX_COORDINATE_PX`] from 0.
     #[error(
-        "{source_name}: shape {index} ({label}): point {point} ({x}, {y}) px is not a finite coordinate within 1e6 px"
+        "{source_name}: shape {index} ({label}): point {point} ({}, {}) px is not a finite coordinate within 1e6 px",
+        coord(.x),
+        coord(.y)
     )]
     BadCoordinate {
         /// The file.
@@ -284,6 +286,16 @@ fn at(position: &Option<(usize, usize)>) -> String {
     match position {
         Some((line, column)) => format!(" at line {line}, column {column}"),
         None => String::new(),
+    }
+}
+
+/// A pixel coordinate for a message: as written when moderate, in exponent notation when
+/// huge (`1e300` would otherwise print as 301 digits).
+fn coord(x: &f64) -> String {
+    if x.abs() >= 1e9 {
+        format!("{x:e}")
+    } else {
+        x.to_string()
     }
 }
 

@@ -73,6 +73,40 @@ fn default_shape_type() -> String {
     "polygon".to_owned()
 }
 
+/// Reads `imageWidth`/`imageHeight`: `null` or absent as `None`, else a whole number of
+/// pixels from 0 to [`MAX_COORDINATE_PX`] (`800.0` is read as 800).
+fn image_side<'de, D>(d: D, name: &str) -> Result<Option<u32>, D::Error>
+where
+    D: Deserializer<'de>,
+{
+    let Some(v) = Option::<Value>::deserialize(d)? else {
+        return Ok(None);
+    };
+    let side = v
+        .as_f64()
+        .filter(|x| x.fract() == 0.0 && (0.0..=MAX_COORDINATE_PX).contains(x));
+    match side {
+        Some(x) => Ok(Some(x as u32)),
+        None => {
+            let mut shown = v.to_string();
+            if shown.len() > 40 {
+                shown = format!("{}...", shown.chars().take(40).collect::<String>());
+            }
+            Err(serde::de::Error::custom(format_args!(
+                "{name} {shown} is not a whole number of pixels from 0 to 1000000"
+            )))
+        }
+    }
+}
+
+fn image_width<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
+    image_side(d, "imageWidth")
+}
+
+fn image_height<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u32>, D::Error> {
+    image_side(d, "imageHeight")
+}
+
 /// Reads `null` as the type's default (Labelme writes `null` for some empty fields).
 fn null_as_default<'de, D, T>(d: D) -> Result<T, D::Error>
 where
@@ -161,11 +195,13 @@ pub struct LabelmeDocument {
     /// `imageData`: the image file's bytes, base64-encoded, or `None` (`null`).
     #[serde(rename = "imageData", default)]
     pub image_data: Option<String>,
-    /// `imageHeight` in pixels.
-    #[serde(rename = "imageHeight", default)]
+    /// `imageHeight` in pixels: a whole number from 0 to [`MAX_COORDINATE_PX`] (anything else,
+    /// such as `-1`, `12.5` or `1e9`, is an error); the pipeline uses the decoded image's
+    /// size and warns when this one differs.
+    #[serde(rename = "imageHeight", default, deserialize_with = "image_height")]
     pub image_height: Option<u32>,
-    /// `imageWidth` in pixels.
-    #[serde(rename = "imageWidth", default)]
+    /// `imageWidth` in pixels, as `imageHeight`.
+    #[serde(rename = "imageWidth", default, deserialize_with = "image_width")]
     pub image_width: Option<u32>,
     /// Top-level fields this reader does not know, kept for writing back.
     #[serde(flatten)]
@@ -238,6 +274,8 @@ impl LabelmeDocument {
     }
 
     fn from_slice(bytes: &[u8], source_name: &str) -> Result<LabelmeDocument, Error> {
+        // A UTF-8 byte-order mark (Windows editors write one) is not JSON: skip it.
+        let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
         match serde_json::from_slice::<LabelmeDocument>(bytes) {
             Ok(mut doc) => {
                 doc.origin.source_name = source_name.to_owned();
@@ -331,24 +369,26 @@ impl LabelmeDocument {
         }
     }
 
-    /// Resolves the image: the file from [`LabelmeDocument::image_file`] when it exists (a
-    /// path written on Windows, with `\` separators, is also tried with `/`), else the
-    /// decoded `imageData`, else [`ImageSource::None`].
+    /// Resolves the image as Labelme's own loader does: the decoded `imageData` when it is
+    /// present (not `null`, not empty), else the file from [`LabelmeDocument::image_file`]
+    /// when it exists (a path written on Windows, with `\` separators, is also tried with
+    /// `/`), else [`ImageSource::None`]. A file named by `imagePath` is not read when data is
+    /// embedded: the embedded image is the one the outlines were drawn on.
     ///
-    /// Fails only when the file is missing and `imageData` is not valid base64.
+    /// Fails when `imageData` is not valid base64.
     pub fn image_source(&self) -> Result<ImageSource, Error> {
-        if let Some(file) = self.existing_image_file() {
-            return Ok(ImageSource::File(file));
-        }
-        match self.image_data.as_deref() {
-            Some(data) if !data.trim().is_empty() => decode_base64(data)
+        if let Some(data) = self.image_data.as_deref().filter(|d| !d.trim().is_empty()) {
+            return decode_base64(data)
                 .map(ImageSource::Embedded)
                 .map_err(|reason| Error::ImageData {
                     source_name: self.origin.source_name.clone(),
                     reason,
-                }),
-            _ => Ok(ImageSource::None),
+                });
         }
+        Ok(match self.existing_image_file() {
+            Some(file) => ImageSource::File(file),
+            None => ImageSource::None,
+        })
     }
 
     fn existing_image_file(&self) -> Option<PathBuf> {
@@ -639,14 +679,25 @@ fn json_error(bytes: &[u8], source_name: &str, e: &serde_json::Error) -> Error {
     }
 }
 
-/// serde_json's message without its " at line L column C" suffix (reported separately).
+/// Longest serde message kept, in characters: serde quotes the offending value (`invalid
+/// type: string "..."`), which may be a whole embedded image.
+const MAX_REASON_CHARS: usize = 160;
+
+/// serde_json's message without its " at line L column C" suffix (reported separately),
+/// cut to [`MAX_REASON_CHARS`] and to one line.
 fn strip_position(e: &serde_json::Error) -> String {
     let msg = e.to_string();
     let suffix = format!(" at line {} column {}", e.line(), e.column());
-    match msg.strip_suffix(&suffix) {
-        Some(m) => m.to_owned(),
-        None => msg,
+    let msg = msg.strip_suffix(&suffix).unwrap_or(&msg);
+    let mut out: String = msg
+        .chars()
+        .take(MAX_REASON_CHARS)
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
+    if msg.chars().nth(MAX_REASON_CHARS).is_some() {
+        out.push_str("...");
     }
+    out
 }
 
 fn decode_base64(data: &str) -> Result<Vec<u8>, String> {

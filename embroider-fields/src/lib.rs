@@ -40,6 +40,7 @@
 mod analytic;
 mod error;
 mod labelme;
+mod overlap;
 mod raster;
 mod strokes;
 
@@ -49,6 +50,10 @@ pub use labelme::{
     DesignOptions, DesignRegion, DocumentBuilder, DropReason, DroppedStroke, IgnoredShape,
     ImageSource, LABELME_VERSION, LabelmeDesign, LabelmeDocument, MAX_COORDINATE_PX,
     PixelTransform, Shape, ShapeRole, UNNAMED_SOURCE,
+};
+pub use overlap::{
+    MAX_OVERLAP_ROWS, MIN_OUTSIDE_SHARE, MIN_OVERLAP_SHARE, OVERLAP_ROW_MM, OutsideImage,
+    RegionOverlap,
 };
 pub use raster::RasterDensity;
 pub use strokes::{Stroke, StrokeField, StrokeFieldParams, StrokeFieldReport};

@@ -103,8 +103,8 @@ fn document() -> impl Strategy<Value = LabelmeDocument> {
         prop::collection::vec(shape(), 0..6),
         "[ -~]{0,12}",
         prop::option::of("[A-Za-z0-9+/]{0,8}"),
-        prop::option::of(any::<u32>()),
-        prop::option::of(any::<u32>()),
+        prop::option::of(0u32..=1_000_000), // imageWidth, imageHeight: at most 1e6 px
+        prop::option::of(0u32..=1_000_000),
         extras(),
     )
         .prop_map(

@@ -346,7 +346,7 @@ fn wrong_types() {
         .unwrap_err();
     assert!(
         e.to_string()
-            .starts_with("x.json: not a labelme document: invalid type: string"),
+            .starts_with(r#"x.json: not a labelme document: imageHeight "tall" is not a whole"#),
         "{e}"
     );
 }
@@ -519,24 +519,225 @@ fn embedded_image_is_decoded() {
     );
 }
 
+/// Labelme's own loader (`LabelFile.load`) reads `imageData` when it is not null and the
+/// file only otherwise: the embedded image is the one the outlines were drawn on.
 #[test]
-fn file_is_preferred_over_embedded_data() {
+fn embedded_data_is_preferred_over_the_file() {
     let text = std::fs::read_to_string(fixture("embedded.json")).unwrap();
     let text = text.replace("missing.png", "images/tiny.png");
-    let doc = LabelmeDocument::from_json(&text, "e.json").unwrap();
-    // No folder known: the relative path cannot resolve, the embedded data is used.
-    assert_eq!(doc.image_file(), None);
-    assert!(matches!(
-        doc.image_source().unwrap(),
-        ImageSource::Embedded(_)
-    ));
     let dir = fixture("");
-    let doc = doc.with_base_dir(&dir);
+    let doc = LabelmeDocument::from_json(&text, "e.json")
+        .unwrap()
+        .with_base_dir(&dir);
+    // The file exists, but the embedded data wins.
     assert_eq!(doc.image_file(), Some(dir.join("images/tiny.png")));
     assert_eq!(
         doc.image_source().unwrap(),
-        ImageSource::File(dir.join("images/tiny.png"))
+        ImageSource::Embedded(tiny_png())
     );
+    // Without data (null, absent or empty), the file is used.
+    for data in [r#""imageData": null"#, r#""imageData": """#, r#""x": 0"#] {
+        let start = text.find(r#""imageData""#).unwrap();
+        let end = start + text[start..].find(',').unwrap();
+        let without = format!("{}{data}{}", &text[..start], &text[end..]);
+        let doc = LabelmeDocument::from_json(&without, "e.json")
+            .unwrap()
+            .with_base_dir(&dir);
+        assert_eq!(
+            doc.image_source().unwrap(),
+            ImageSource::File(dir.join("images/tiny.png")),
+            "{data}"
+        );
+    }
+    // Invalid base64 is an error even when the file exists.
+    let start = text.find(r#""imageData": ""#).unwrap() + r#""imageData": ""#.len();
+    let bad = format!("{}!!{}", &text[..start], &text[start + 2..]);
+    let e = LabelmeDocument::from_json(&bad, "e.json")
+        .unwrap()
+        .with_base_dir(&dir)
+        .to_design(&DesignOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("e.json: imageData is not valid base64: "),
+        "{e}"
+    );
+    assert!(!e.contains('\n'), "{e}");
+}
+
+#[test]
+fn a_byte_order_mark_is_skipped() {
+    let text = doc_json(&[region("1"), stroke("1")]);
+    let with_bom = format!("\u{feff}{text}");
+    let doc = LabelmeDocument::from_json(&with_bom, "t.json").unwrap();
+    assert_eq!(doc, LabelmeDocument::from_json(&text, "t.json").unwrap());
+    let doc = LabelmeDocument::from_reader(with_bom.as_bytes(), "t.json").unwrap();
+    assert_eq!(doc.shapes.len(), 2);
+    // Only one, and only at the start.
+    let e = LabelmeDocument::from_json(&format!("\u{feff}{with_bom}"), "t.json").unwrap_err();
+    assert!(e.to_string().contains("not valid JSON at line 1"), "{e}");
+}
+
+#[test]
+fn image_size_must_be_a_sane_whole_number() {
+    let with_size = |w: &str, h: &str| {
+        doc_json(&[region("1"), stroke("1")])
+            .replace(r#""imageWidth": 100"#, &format!(r#""imageWidth": {w}"#))
+            .replace(r#""imageHeight": 100"#, &format!(r#""imageHeight": {h}"#))
+    };
+    for (w, h, size) in [
+        ("800", "600", Some((800, 600))),
+        ("0", "0", Some((0, 0))),
+        ("800.0", "1e3", Some((800, 1000))),
+        ("1000000", "null", None),
+    ] {
+        let design = LabelmeDocument::from_json(&with_size(w, h), "t.json")
+            .unwrap()
+            .to_design(&DesignOptions::default())
+            .unwrap();
+        assert_eq!(design.image_size_px, size, "{w} x {h}");
+    }
+    for (w, h, bad) in [
+        ("-3", "100", "imageWidth -3"),
+        ("100", "12.5", "imageHeight 12.5"),
+        ("1e9", "100", "imageWidth 1000000000.0"),
+        ("1000000000", "100", "imageWidth 1000000000 "),
+        ("1000001", "100", "imageWidth 1000001 "),
+        ("true", "100", "imageWidth true"),
+    ] {
+        let e = LabelmeDocument::from_json(&with_size(w, h), "t.json")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("t.json: not a labelme document: ")
+                && e.contains(
+                    &format!("{bad} is not a whole number of pixels from 0 to 1000000")
+                        .replace("  ", " ")
+                ),
+            "{w} x {h}: {e}"
+        );
+    }
+}
+
+fn design_of(shapes: &[String]) -> embroider_fields::LabelmeDesign {
+    parse(shapes)
+        .unwrap()
+        .to_design(&DesignOptions::default())
+        .unwrap()
+}
+
+#[test]
+fn overlapping_regions_are_found() {
+    // Two identical squares: the whole area is shared.
+    let d = design_of(&[region("1"), stroke("1"), region("2"), stroke("2")]);
+    let o = d.overlaps();
+    assert_eq!(o.len(), 1);
+    assert_eq!(
+        (o[0].first.as_str(), o[0].second.as_str()),
+        ("region-1", "region-2")
+    );
+    assert!((o[0].area_mm2 - 10000.0).abs() < 1.0, "{:?}", o[0]);
+    assert!((o[0].share_of_smaller - 1.0).abs() < 1e-3);
+    assert_eq!(
+        o[0].to_string(),
+        "region-1 and region-2 overlap by 10000.0 mm^2 (100 % of the smaller); the overlap is sewn twice"
+    );
+    // A quarter overlap (50 x 50 px of 100 x 100 px; the design is 150 px = 100 mm wide).
+    let shifted = shape(
+        "region-2",
+        "polygon",
+        "[[50, 50], [150, 50], [150, 150], [50, 150]]",
+    );
+    let line2 = shape("direction-2", "line", "[[60, 100], [140, 100]]");
+    let d = design_of(&[region("1"), stroke("1"), shifted, line2]);
+    let o = d.overlaps();
+    let expected = 50.0 * 50.0 * (100.0f64 / 150.0).powi(2);
+    assert_eq!(o.len(), 1);
+    // Rows 0.25 mm apart: within a row's height times the overlap's width.
+    assert!(
+        (o[0].area_mm2 - expected).abs() < 0.25 * 34.0,
+        "{} vs {expected}",
+        o[0].area_mm2
+    );
+    // Neighbours sharing an edge, and an L whose box overlaps the square's: no overlap.
+    let next = shape(
+        "region-2",
+        "polygon",
+        "[[100, 0], [200, 0], [200, 100], [100, 100]]",
+    );
+    let line2 = shape("direction-2", "line", "[[110, 50], [190, 50]]");
+    assert!(
+        design_of(&[region("1"), stroke("1"), next, line2])
+            .overlaps()
+            .is_empty()
+    );
+    let l = shape(
+        "region-2",
+        "polygon",
+        "[[110, -50], [120, -50], [120, 110], [-50, 110], [-50, 100], [110, 100]]",
+    );
+    let line2 = shape("direction-2", "line", "[[115, -40], [115, 100]]");
+    assert!(
+        design_of(&[region("1"), stroke("1"), l, line2])
+            .overlaps()
+            .is_empty()
+    );
+}
+
+#[test]
+fn many_regions_overlap_check_is_bounded() {
+    // 400 small squares in a grid, each overlapping its right neighbour by 1 px of 10.
+    let mut shapes = Vec::new();
+    for k in 0..400 {
+        let (x, y) = (f64::from(k % 20) * 9.0, f64::from(k / 20) * 11.0);
+        let sq = format!(
+            "[[{x}, {y}], [{}, {y}], [{}, {}], [{x}, {}]]",
+            x + 10.0,
+            x + 10.0,
+            y + 10.0,
+            y + 10.0
+        );
+        shapes.push(shape(&format!("region-{k}"), "polygon", &sq));
+        let l = format!("[[{}, {}], [{}, {}]]", x + 2.0, y + 5.0, x + 8.0, y + 5.0);
+        shapes.push(shape(&format!("direction-{k}"), "line", &l));
+    }
+    let d = design_of(&shapes);
+    let t = std::time::Instant::now();
+    let o = d.overlaps();
+    assert_eq!(o.len(), 19 * 20);
+    assert!(
+        o.iter().all(|o| (o.share_of_smaller - 0.1).abs() < 0.01),
+        "{:?}",
+        o[0]
+    );
+    assert!(t.elapsed().as_secs_f64() < 5.0, "{:?}", t.elapsed());
+}
+
+#[test]
+fn regions_outside_the_image_are_found() {
+    // The square lies half outside a 50 x 100 px image.
+    let d = design_of(&[region("1"), stroke("1")]);
+    assert!(d.outside_image(100, 100).is_empty());
+    let out = d.outside_image(50, 100);
+    assert_eq!(out.len(), 1);
+    assert!((out[0].share - 0.5).abs() < 1e-9);
+    assert!((out[0].area_mm2 - 5000.0).abs() < 1e-6);
+    assert_eq!(
+        out[0].to_string(),
+        "region-1: 50 % of its area (5000.0 mm^2) lies outside the 50 x 100 px image; the design's size is the regions' bounding box"
+    );
+    // A region far outside the image shrinks the rest: reported with its share.
+    let far = shape(
+        "region-2",
+        "polygon",
+        "[[5000, 5000], [5010, 5000], [5010, 5010]]",
+    );
+    let line2 = shape("direction-2", "line", "[[5002, 5001], [5008, 5001]]");
+    let d = design_of(&[region("1"), stroke("1"), far, line2]);
+    let out = d.outside_image(100, 100);
+    assert_eq!(out.len(), 1);
+    assert_eq!(out[0].label, "region-2");
+    assert_eq!(out[0].share, 1.0);
 }
 
 #[test]

@@ -35,6 +35,11 @@ fn decode_named(bytes: &[u8], what: &str) -> Result<RgbImage, Error> {
             "{format:?} images are not supported; use PNG or JPEG"
         )));
     }
+    // The decoders return what they decoded of a file cut short (a JPEG's missing rows come
+    // back grey) without an error: check the end marker first.
+    if let Some(reason) = truncation(bytes, format) {
+        return Err(err(reason));
+    }
     let img = image::load_from_memory_with_format(bytes, format).map_err(|e| err(e.to_string()))?;
     let rgb = flatten(img);
     if rgb.width() == 0 || rgb.height() == 0 {
@@ -44,6 +49,30 @@ fn decode_named(bytes: &[u8], what: &str) -> Result<RgbImage, Error> {
         });
     }
     Ok(rgb)
+}
+
+/// Why `bytes` look cut short, if they do: a JPEG must end with its end-of-image marker
+/// `FF D9` (zero bytes after it, which some writers pad with, are allowed), a PNG must hold
+/// its `IEND` chunk.
+fn truncation(bytes: &[u8], format: ImageFormat) -> Option<String> {
+    match format {
+        ImageFormat::Jpeg => {
+            let end = bytes.iter().rposition(|&b| b != 0).map_or(0, |i| i + 1);
+            (!bytes[..end].ends_with(&[0xFF, 0xD9])).then(|| {
+                format!(
+                    "truncated JPEG file: {} bytes with no end-of-image marker (FF D9)",
+                    bytes.len()
+                )
+            })
+        }
+        ImageFormat::Png => (!bytes.windows(4).any(|w| w == b"IEND")).then(|| {
+            format!(
+                "truncated PNG file: {} bytes with no IEND chunk",
+                bytes.len()
+            )
+        }),
+        _ => None,
+    }
 }
 
 fn flatten(img: DynamicImage) -> RgbImage {
@@ -119,5 +148,52 @@ mod tests {
             .unwrap();
         png.truncate(png.len() / 2);
         assert!(matches!(decode_image(&png), Err(Error::ImageDecode { .. })));
+    }
+
+    fn noisy_jpeg() -> Vec<u8> {
+        let mut state = 1u32;
+        let img = RgbImage::from_fn(64, 48, |_, _| {
+            state = state.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+            let v = (state >> 16).to_le_bytes();
+            image::Rgb([v[0], v[1], v[0] ^ v[1]])
+        });
+        let mut bytes = Vec::new();
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 90)
+            .encode_image(&img)
+            .unwrap();
+        bytes
+    }
+
+    #[test]
+    fn truncated_jpeg_is_an_error() {
+        let full = noisy_jpeg();
+        assert!(decode_image(&full).is_ok());
+        // Zero padding after the end marker is allowed.
+        let mut padded = full.clone();
+        padded.extend([0u8; 16]);
+        assert!(decode_image(&padded).is_ok());
+        for cut in [full.len() / 2, full.len() - 2, full.len() - 1] {
+            let e = decode_image(&full[..cut]).unwrap_err().to_string();
+            assert_eq!(
+                e,
+                format!(
+                    "cannot decode image from memory: truncated JPEG file: {cut} bytes with no end-of-image marker (FF D9)"
+                )
+            );
+        }
+    }
+
+    #[test]
+    fn png_without_iend_is_an_error() {
+        let img = RgbaImage::new(4, 4);
+        let mut png = Vec::new();
+        image::codecs::png::PngEncoder::new(&mut png)
+            .write_image(img.as_raw(), 4, 4, image::ExtendedColorType::Rgba8)
+            .unwrap();
+        assert!(decode_image(&png).is_ok());
+        // Cut just before IEND: the pixels are all there, the file is not.
+        let cut = png.len() - 12;
+        let e = decode_image(&png[..cut]).unwrap_err().to_string();
+        assert!(e.contains("truncated PNG file"), "{e}");
     }
 }

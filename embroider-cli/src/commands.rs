@@ -121,6 +121,7 @@ fn run_convert(a: &ConvertArgs) -> anyhow::Result<()> {
         report: a.report.as_deref(),
     };
     let out = run_pipeline(&doc, &params, a.quiet)?;
+    warn(&out, a.quiet);
     write_all(&out, &formats, &extras)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&out.report)?);
@@ -160,6 +161,16 @@ fn run_pipeline(
         _ => {}
     };
     Ok(convert(doc, params, &mut progress)?)
+}
+
+/// The report's warnings on stderr, `embroider: warning: <file>: <warning>`, unless `--quiet`.
+fn warn(out: &PipelineOutput, quiet: bool) {
+    if quiet {
+        return;
+    }
+    for w in &out.report.warnings {
+        eprintln!("embroider: warning: {}: {w}", out.report.source);
+    }
 }
 
 fn write_all(
@@ -293,6 +304,7 @@ fn run_demo(a: &DemoArgs) -> anyhow::Result<()> {
         .into_owned();
     let json_path = a.out.join("demo.json");
     let out = run_pipeline(&doc, &params, a.quiet)?;
+    warn(&out, a.quiet);
     let mut staged = Outputs::default();
     staged.stage(&json_path, doc.to_json_string()?.as_bytes())?;
     staged.stage(&a.out.join("demo.png"), &image)?;

@@ -392,3 +392,74 @@ fn missing_output_folder_fails_before_any_work() {
     assert!(err.contains("does not exist"), "{err}");
     assert_eq!(entries(&dir), before);
 }
+
+#[test]
+fn labelme_inputs_that_look_wrong() {
+    let (dir, design) = demo("labelme-input");
+    let text = std::fs::read_to_string(&design).unwrap();
+    let dst = dir.join("out.dst");
+    let convert = |json: &Path, extra: &[&str]| {
+        let mut args = vec!["convert", s(json), "-o", s(&dst), "--size-mm", "30"];
+        args.extend_from_slice(extra);
+        run(&args)
+    };
+    let edited = dir.join("edited.json");
+
+    // The image file beside the JSON is not an image: the embedded imageData is used, as
+    // Labelme does. A byte-order mark is skipped. The demo warns about nothing.
+    std::fs::write(dir.join("demo.png"), b"not a png").unwrap();
+    std::fs::write(&edited, format!("\u{feff}{text}")).unwrap();
+    let out = convert(&edited, &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(!err.contains("warning"), "{err}");
+
+    // imageWidth disagrees with the image: a warning on stderr and in the report, exit 0.
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["imageWidth"] = Value::from(800);
+    write_json(&edited, &v);
+    let report = dir.join("report.json");
+    let out = convert(&edited, &["--report", s(&report)]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains(&format!(
+            "embroider: warning: {}: imageWidth x imageHeight 800 x 160 px differ from the image's 240 x 160 px; the image's size is used",
+            edited.display()
+        )),
+        "{err}"
+    );
+    assert_eq!(read_json(&report)["warnings"].as_array().unwrap().len(), 1);
+    let out = convert(&edited, &["--quiet"]);
+    assert!(out.status.success() && out.stderr.is_empty());
+
+    // Absurd sizes are errors.
+    v["imageWidth"] = Value::from(-1);
+    write_json(&edited, &v);
+    fails(&dir, &edited, &[], 1, "imageWidth -1 is not a whole number");
+
+    // Without imageData the (truncated) file is read: an error.
+    let png = {
+        let doc = read_json(&design);
+        let data = doc["imageData"].as_str().unwrap().to_owned();
+        embroider_png_bytes(&data)
+    };
+    std::fs::write(dir.join("demo.png"), &png[..png.len() - 12]).unwrap();
+    v["imageWidth"] = Value::from(240);
+    v["imageData"] = Value::Null;
+    write_json(&edited, &v);
+    fails(&dir, &edited, &[], 1, "truncated PNG file");
+}
+
+/// The bytes of base64 `data` (via the Labelme reader, which decodes `imageData`).
+fn embroider_png_bytes(data: &str) -> Vec<u8> {
+    let doc = embroider_fields::LabelmeDocument::from_json(
+        &format!(r#"{{"shapes": [], "imageData": "{data}"}}"#),
+        "x.json",
+    )
+    .unwrap();
+    match doc.image_source().unwrap() {
+        embroider_fields::ImageSource::Embedded(b) => b,
+        other => panic!("{other:?}"),
+    }
+}

@@ -13,6 +13,12 @@ pub fn decode_image(bytes: &[u8]) -> Result<RgbImage, Error> {
     decode_named(bytes, "from memory")
 }
 
+/// [`decode_image`] with errors naming `what` (a file name, or `imageData`) instead of
+/// `from memory`.
+pub fn decode_image_named(bytes: &[u8], what: &str) -> Result<RgbImage, Error> {
+    decode_named(bytes, what)
+}
+
 /// Reads and decodes a PNG or JPEG file; errors name the file.
 pub fn read_image(path: impl AsRef<Path>) -> Result<RgbImage, Error> {
     let path = path.as_ref();

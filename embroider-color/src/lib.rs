@@ -46,7 +46,7 @@ pub use budget::{
 pub use color::{Color, contrast_from_luminance, contrast_ratio, delta_e2000};
 pub use error::Error;
 pub use image::RgbImage;
-pub use imageio::{decode_image, read_image};
+pub use imageio::{decode_image, decode_image_named, read_image};
 pub use look::{LookOption, LookParams, Menu, Prediction, PreparedPalette, RegionLook};
 pub use mask::PixelMask;
 pub use matching::{MatchParams, Matcher, PairMatch, SingleMatch};

@@ -52,8 +52,8 @@ pub use labelme::{
     PixelTransform, Shape, ShapeRole, UNNAMED_SOURCE,
 };
 pub use overlap::{
-    MAX_OVERLAP_ROWS, MIN_OUTSIDE_SHARE, MIN_OVERLAP_SHARE, OVERLAP_ROW_MM, OutsideImage,
-    RegionOverlap,
+    MAX_OVERLAP_ROWS, MIN_OUTSIDE_SHARE, MIN_OVERLAP_ROWS, MIN_OVERLAP_SHARE, OVERLAP_ROW_MM,
+    OutsideImage, RegionOverlap,
 };
 pub use raster::RasterDensity;
 pub use strokes::{Stroke, StrokeField, StrokeFieldParams, StrokeFieldReport};

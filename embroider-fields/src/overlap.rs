@@ -15,14 +15,19 @@ use crate::labelme::LabelmeDesign;
 /// finer than any thread width the pipeline accepts above 0.25 mm.
 pub const OVERLAP_ROW_MM: f64 = 0.25;
 
+/// At least this many scanlines over the whole design, so small designs (a 10 mm badge)
+/// are measured finer than `OVERLAP_ROW_MM`.
+pub const MIN_OVERLAP_ROWS: usize = 1024;
+
 /// At most this many scanlines over the whole design (the spacing grows beyond
 /// `OVERLAP_ROW_MM` for designs over 1 m tall), so the cost is bounded by the total number
 /// of outline vertices times this.
 pub const MAX_OVERLAP_ROWS: usize = 4096;
 
 /// Overlaps smaller than this share of the smaller region are not reported: neighbouring
-/// outlines drawn by hand always overlap a little along their common border.
-pub const MIN_OVERLAP_SHARE: f64 = 0.01;
+/// outlines drawn by hand always overlap a little along their common border (the built-in
+/// demo's leaf tip runs 1.1 % into its disc).
+pub const MIN_OVERLAP_SHARE: f64 = 0.02;
 
 /// Parts outside the image smaller than this share of the region are not reported (a
 /// vertex placed a pixel beyond the border).
@@ -35,7 +40,7 @@ pub struct RegionOverlap {
     pub first: String,
     /// The label of the second region.
     pub second: String,
-    /// The area they share, in mm^2 (measured on scanlines `OVERLAP_ROW_MM` apart).
+    /// The area they share, in mm^2 (measured on scanlines, see [`LabelmeDesign::overlaps`]).
     pub area_mm2: f64,
     /// That area as a share of the smaller region, 0 to 1.
     pub share_of_smaller: f64,
@@ -85,8 +90,8 @@ impl LabelmeDesign {
     /// Pairs of regions that overlap by at least [`MIN_OVERLAP_SHARE`] of the smaller one,
     /// in region order.
     ///
-    /// Areas are measured on horizontal scanlines [`OVERLAP_ROW_MM`] apart (at most
-    /// [`MAX_OVERLAP_ROWS`] over the design), exactly along each line: the error is of the
+    /// Areas are measured on horizontal scanlines [`OVERLAP_ROW_MM`] apart (at least
+    /// [`MIN_OVERLAP_ROWS`] and at most [`MAX_OVERLAP_ROWS`] over the design), exactly along each line: the error is of the
     /// order of the row spacing times the overlap's outline length. Each region's spans are
     /// found once; pairs whose bounding boxes do not overlap are skipped.
     pub fn overlaps(&self) -> Vec<RegionOverlap> {
@@ -94,7 +99,8 @@ impl LabelmeDesign {
             return Vec::new();
         };
         let height = bbox.max.y - bbox.min.y;
-        let rows = ((height / OVERLAP_ROW_MM).ceil() as usize).clamp(1, MAX_OVERLAP_ROWS);
+        let rows =
+            ((height / OVERLAP_ROW_MM).ceil() as usize).clamp(MIN_OVERLAP_ROWS, MAX_OVERLAP_ROWS);
         let dy = height / rows as f64;
         let grid = Rows {
             y0: bbox.min.y,

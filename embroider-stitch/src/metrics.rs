@@ -320,6 +320,10 @@ pub struct Report {
     pub thread_length_mm: f64,
     /// Wall time.
     pub timings: Timings,
+    /// What was accepted but looks wrong, one line each, in this order: `imageWidth` /
+    /// `imageHeight` differing from the decoded image (whose size is used), pairs of
+    /// regions that overlap (sewn twice), regions partly outside the image.
+    pub warnings: Vec<String>,
 }
 
 impl CountsReport {

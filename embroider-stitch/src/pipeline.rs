@@ -17,15 +17,15 @@ use std::time::Instant;
 
 use embroider_color::{
     BudgetParams, Catalogue, LookParams, Prediction, RegionLook, RgbImage, ThreadSource,
-    ToneParams, choose_threads, decode_image,
+    ToneParams, choose_threads, decode_image_named,
 };
 use embroider_core::{
     DensityField, DirectionField, EngineParams, Point, Region, RegularizeParams, Regularizer,
     Rotated, Weights, pt, require_positive, require_range, streamlines,
 };
 use embroider_fields::{
-    DesignOptions, DesignRegion, LabelmeDocument, PixelTransform, RasterDensity, StrokeField,
-    StrokeFieldParams,
+    DesignOptions, DesignRegion, ImageSource, LabelmeDesign, LabelmeDocument, PixelTransform,
+    RasterDensity, StrokeField, StrokeFieldParams,
 };
 use image::ImageEncoder as _;
 use rayon::prelude::*;
@@ -292,11 +292,16 @@ pub fn convert(
         size_mm: params.size_mm,
     })?;
     let bytes = design.image_bytes()?;
-    let image = decode_image(&bytes).map_err(|e| Error::Input {
+    let what = match &design.image {
+        ImageSource::File(p) => p.display().to_string(),
+        _ => "imageData".to_owned(),
+    };
+    let image = decode_image_named(&bytes, &what).map_err(|e| Error::Input {
         source_name: src.clone(),
         reason: e.to_string(),
     })?;
     drop(bytes);
+    let warnings = design_warnings(&design, &image);
     let read_ms = ms(start);
     let total = design.regions.len();
     progress(Progress::Started { regions: total });
@@ -412,6 +417,7 @@ pub fn convert(
         &assignment,
         order,
         &out,
+        warnings,
         Timings {
             read_ms,
             regions_ms,
@@ -666,6 +672,7 @@ fn build_report(
     assignment: &embroider_color::ThreadAssignment,
     order: SewingOrder,
     design: &Design,
+    warnings: Vec<String>,
     timings: Timings,
 ) -> Report {
     let cat = &assignment.catalogue;
@@ -733,7 +740,25 @@ fn build_report(
         stitch_lengths,
         thread_length_mm,
         timings,
+        warnings,
     }
+}
+
+/// The design's warnings (see [`Report::warnings`]): the image's own size wins over
+/// `imageWidth`/`imageHeight`, since the outlines' pixels are read from the image.
+fn design_warnings(design: &LabelmeDesign, image: &RgbImage) -> Vec<String> {
+    let (w, h) = image.dimensions();
+    let mut out = Vec::new();
+    if let Some((dw, dh)) = design.image_size_px
+        && (dw, dh) != (w, h)
+    {
+        out.push(format!(
+            "imageWidth x imageHeight {dw} x {dh} px differ from the image's {w} x {h} px; the image's size is used"
+        ));
+    }
+    out.extend(design.overlaps().iter().map(ToString::to_string));
+    out.extend(design.outside_image(w, h).iter().map(ToString::to_string));
+    out
 }
 
 /// A built-in two-region design for demos and tests: a 240 x 160 px image (a leaf shaded

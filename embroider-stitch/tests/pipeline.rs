@@ -220,3 +220,108 @@ fn shared_threads_are_sewn_backgrounds_first() {
     assert_eq!(r.counts.color_changes, 1);
     assert_eq!(out.design.threads.len(), 2);
 }
+
+/// A 40 x 40 px flat image as PNG.
+fn flat_png() -> Vec<u8> {
+    let img = RgbImage::from_pixel(40, 40, Rgb([40, 60, 160]));
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(img.as_raw(), 40, 40, image::ExtendedColorType::Rgb8)
+        .unwrap();
+    png
+}
+
+/// Two regions: a square inside the image and one that overlaps it and runs out of the
+/// image; `imageWidth`/`imageHeight` say 800 x 800, the image is 40 x 40.
+fn wrong_but_accepted(image_data: Option<&[u8]>) -> LabelmeDocument {
+    let mut b = LabelmeDocument::builder()
+        .image_path("img.png")
+        .image_size(800, 800)
+        .region(
+            1,
+            [pt(2.0, 2.0), pt(38.0, 2.0), pt(38.0, 38.0), pt(2.0, 38.0)],
+        )
+        .line(1, pt(5.0, 20.0), pt(35.0, 20.0))
+        .region(
+            2,
+            [
+                pt(20.0, 20.0),
+                pt(60.0, 20.0),
+                pt(60.0, 60.0),
+                pt(20.0, 60.0),
+            ],
+        )
+        .line(2, pt(22.0, 30.0), pt(38.0, 30.0));
+    if let Some(d) = image_data {
+        b = b.image_data(d);
+    }
+    b.build()
+}
+
+#[test]
+fn labelme_inputs_that_look_wrong_warn_and_embedded_data_wins() {
+    let dir = std::env::temp_dir().join(format!("embroider-i12-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // imagePath names a file that is not an image: with imageData embedded it is not read.
+    std::fs::write(dir.join("img.png"), b"not an image").unwrap();
+    let json = dir.join("d.json");
+    let png = flat_png();
+    let doc = wrong_but_accepted(Some(&png));
+    std::fs::write(&json, doc.to_json_string().unwrap()).unwrap();
+    let doc = LabelmeDocument::from_path(&json).unwrap();
+    let out = convert(&doc, &params(10.0), &mut |_| {}).unwrap();
+    let w = &out.report.warnings;
+    assert_eq!(w.len(), 3, "{w:?}");
+    assert_eq!(
+        w[0],
+        "imageWidth x imageHeight 800 x 800 px differ from the image's 40 x 40 px; the image's size is used"
+    );
+    assert!(
+        w[1].starts_with("region-1 and region-2 overlap by ")
+            && w[1].contains("(25 % of the smaller)"),
+        "{}",
+        w[1]
+    );
+    assert!(
+        w[2].starts_with("region-2: 75 % of its area (")
+            && w[2].contains("outside the 40 x 40 px image"),
+        "{}",
+        w[2]
+    );
+    let json_report = serde_json::to_value(&out.report).unwrap();
+    assert_eq!(json_report["warnings"].as_array().unwrap().len(), 3);
+
+    // Without imageData the file is read, and it is not an image.
+    let doc = wrong_but_accepted(None);
+    std::fs::write(&json, doc.to_json_string().unwrap()).unwrap();
+    let doc = LabelmeDocument::from_path(&json).unwrap();
+    let e = convert(&doc, &params(10.0), &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&format!(
+            "cannot decode image {}: not a PNG or JPEG",
+            dir.join("img.png").display()
+        )),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn truncated_embedded_jpeg_is_an_error() {
+    let img = RgbImage::from_fn(40, 40, |x, y| Rgb([(x * 6) as u8, (y * 6) as u8, 90]));
+    let mut jpeg = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 90)
+        .encode_image(&img)
+        .unwrap();
+    let doc = wrong_but_accepted(Some(&jpeg[..jpeg.len() / 2])).with_source_name("cut.json");
+    let e = convert(&doc, &params(10.0), &mut |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("cut.json: cannot decode image imageData: truncated JPEG file: "),
+        "{e}"
+    );
+    assert!(!e.contains('\n'));
+}

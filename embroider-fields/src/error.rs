@@ -80,7 +80,8 @@ pub enum Error {
     /// A region drawn as something other than a polygon, or a stroke drawn as something
     /// other than a line or line strip.
     #[error(
-        "{source_name}: shape {index} ({label}): a {role} must be drawn as {expected}, not as shape_type {shape_type:?}"
+        "{source_name}: shape {index} ({label}): a {role} must be drawn as {expected}, not as shape_type {}",
+        quoted(.shape_type)
     )]
     WrongShapeType {
         /// The file.
@@ -286,6 +287,17 @@ fn at(position: &Option<(usize, usize)>) -> String {
     match position {
         Some((line, column)) => format!(" at line {line}, column {column}"),
         None => String::new(),
+    }
+}
+
+/// A value from the file, quoted and cut to 40 characters, for a message.
+fn quoted(s: &str) -> String {
+    const MAX: usize = 40;
+    if s.chars().nth(MAX).is_some() {
+        let head: String = s.chars().take(MAX).collect();
+        format!("{head:?}...")
+    } else {
+        format!("{s:?}")
     }
 }
 

@@ -276,17 +276,14 @@ fn labelme_inputs_that_look_wrong_warn_and_embedded_data_wins() {
         w[0],
         "imageWidth x imageHeight 800 x 800 px differ from the image's 40 x 40 px; the image's size is used"
     );
-    assert!(
-        w[1].starts_with("region-1 and region-2 overlap by ")
-            && w[1].contains("(25 % of the smaller)"),
-        "{}",
-        w[1]
+    // 18 x 18 px shared, 30 x 40 of region-2's 40 x 40 px outside; 10 mm / 58 px.
+    assert_eq!(
+        w[1],
+        "region-1 and region-2 overlap by 9.6 mm^2 (25 % of the smaller); the overlap is sewn twice"
     );
-    assert!(
-        w[2].starts_with("region-2: 75 % of its area (")
-            && w[2].contains("outside the 40 x 40 px image"),
-        "{}",
-        w[2]
+    assert_eq!(
+        w[2],
+        "region-2: 75 % of its area (35.7 mm^2) lies outside the 40 x 40 px image; the design's size is the regions' bounding box"
     );
     let json_report = serde_json::to_value(&out.report).unwrap();
     assert_eq!(json_report["warnings"].as_array().unwrap().len(), 3);

@@ -457,6 +457,7 @@ fn inspect_labelme(a: &InspectArgs) -> anyhow::Result<()> {
             })
         })
         .collect();
+    let overlaps: Vec<String> = design.overlaps().iter().map(ToString::to_string).collect();
     if a.json {
         let v = json!({
             "file": a.file.display().to_string(),
@@ -466,6 +467,7 @@ fn inspect_labelme(a: &InspectArgs) -> anyhow::Result<()> {
             "image": image,
             "regions": regions,
             "ignored_shapes": design.ignored.len(),
+            "overlaps": overlaps,
             "dropped_strokes": design.dropped_strokes.iter().map(|d| d.to_string()).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&v)?);
@@ -490,6 +492,9 @@ fn inspect_labelme(a: &InspectArgs) -> anyhow::Result<()> {
         }
         for s in &design.ignored {
             println!("  {s}");
+        }
+        for o in &overlaps {
+            println!("  warning: {o}");
         }
     }
     Ok(())

@@ -433,6 +433,32 @@ fn labelme_inputs_that_look_wrong() {
     let out = convert(&edited, &["--quiet"]);
     assert!(out.status.success() && out.stderr.is_empty());
 
+    // Two identical regions: sewn twice, so a warning; `inspect` lists it too.
+    let mut twice = v.clone();
+    let shapes = twice["shapes"].as_array_mut().unwrap();
+    let extra: Vec<Value> = shapes
+        .iter()
+        .filter(|s| s["label"] == "region-1" || s["label"] == "direction-1")
+        .map(|s| {
+            let mut s = s.clone();
+            let label = s["label"].as_str().unwrap().replace('1', "3");
+            s["label"] = Value::from(label);
+            s
+        })
+        .collect();
+    shapes.extend(extra);
+    write_json(&edited, &twice);
+    let out = convert(&edited, &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("region-1 and region-3 overlap by ") && err.contains("(100 % of the smaller)"),
+        "{err}"
+    );
+    let out = run(&["inspect", s(&edited), "--json"]);
+    let v3: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v3["overlaps"].as_array().unwrap().len(), 1, "{v3}");
+
     // Absurd sizes are errors.
     v["imageWidth"] = Value::from(-1);
     write_json(&edited, &v);

@@ -12,7 +12,8 @@ use embroider_core::{BBox, Point, Region};
 use crate::labelme::LabelmeDesign;
 
 /// Row spacing, in mm, of the scanlines that measure overlaps: a quarter of a millimetre,
-/// finer than any thread width the pipeline accepts above 0.25 mm.
+/// below the default thread width of 0.4 mm (finer for small designs, see
+/// `MIN_OVERLAP_ROWS`).
 pub const OVERLAP_ROW_MM: f64 = 0.25;
 
 /// At least this many scanlines over the whole design, so small designs (a 10 mm badge)

@@ -131,6 +131,7 @@ fn run_convert(a: &ConvertArgs) -> anyhow::Result<()> {
         report: a.report.as_deref(),
     };
     let out = run_pipeline(&doc, &params, a.quiet)?;
+    warn(&out, a.quiet);
     write_all(&out, &formats, &extras)?;
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&out.report)?)?;
@@ -194,6 +195,16 @@ fn run_pipeline(
         _ => {}
     };
     Ok(convert(doc, params, &mut progress)?)
+}
+
+/// The report's warnings on stderr, `embroider: warning: <file>: <warning>`, unless `--quiet`.
+fn warn(out: &PipelineOutput, quiet: bool) {
+    if quiet {
+        return;
+    }
+    for w in &out.report.warnings {
+        eprintln!("embroider: warning: {}: {w}", out.report.source);
+    }
 }
 
 fn write_all(
@@ -347,6 +358,7 @@ fn run_demo(a: &DemoArgs) -> anyhow::Result<()> {
         check_folder(&out.path)?;
     }
     let out = run_pipeline(&doc, &params, a.quiet)?;
+    warn(&out, a.quiet);
     let mut staged = Outputs::default();
     staged.stage(&json_path, doc.to_json_string()?.as_bytes())?;
     staged.stage(&a.out.join("demo.png"), &image)?;
@@ -511,6 +523,7 @@ fn inspect_labelme(a: &InspectArgs) -> anyhow::Result<()> {
             })
         })
         .collect();
+    let overlaps: Vec<String> = design.overlaps().iter().map(ToString::to_string).collect();
     if a.json {
         let v = json!({
             "file": a.file.display().to_string(),
@@ -520,6 +533,7 @@ fn inspect_labelme(a: &InspectArgs) -> anyhow::Result<()> {
             "image": image,
             "regions": regions,
             "ignored_shapes": design.ignored.len(),
+            "overlaps": overlaps,
             "dropped_strokes": design.dropped_strokes.iter().map(|d| d.to_string()).collect::<Vec<_>>(),
         });
         outln!("{}", serde_json::to_string_pretty(&v)?)?;
@@ -544,6 +558,9 @@ fn inspect_labelme(a: &InspectArgs) -> anyhow::Result<()> {
         }
         for s in &design.ignored {
             outln!("  {s}")?;
+        }
+        for o in &overlaps {
+            println!("  warning: {o}");
         }
     }
     Ok(())

@@ -83,7 +83,7 @@ pub const MAX_DESIGN_BYTES: u64 = 256 << 20;
 /// Largest palette file read: 16 MiB (the largest chart is a few hundred lines).
 pub const MAX_PALETTE_BYTES: u64 = 16 << 20;
 /// Largest machine file read by `inspect`: 64 MiB (millions of stitches).
-pub const MAX_MACHINE_BYTES: u64 = embroider_stitch::MAX_FILE_BYTES as u64;
+pub const MAX_MACHINE_BYTES: u64 = embroider_stitch::MAX_FILE_BYTES;
 
 /// Checks, before opening it, that `path` is a regular file (after following symlinks) of
 /// at most `cap` bytes: a FIFO would block the open, a device would never end. `what` names

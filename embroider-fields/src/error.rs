@@ -81,9 +81,9 @@ pub enum Error {
     /// A region drawn as something other than a polygon, or a stroke drawn as something
     /// other than a line or line strip.
     #[error(
-        "{source_name}: shape {index} ({}): a {role} must be drawn as {expected}, not as shape_type {:?}",
+        "{source_name}: shape {index} ({}): a {role} must be drawn as {expected}, not as shape_type {}",
         shorten(.label),
-        shorten(.shape_type)
+        quoted(.shape_type)
     )]
     WrongShapeType {
         /// The file.
@@ -123,8 +123,10 @@ pub enum Error {
     },
     /// A coordinate is not finite or lies more than [`crate::MAX_COORDINATE_PX`] from 0.
     #[error(
-        "{source_name}: shape {index} ({}): point {point} ({x}, {y}) px is not a finite coordinate within 1e6 px",
-        shorten(.label)
+        "{source_name}: shape {index} ({}): point {point} ({}, {}) px is not a finite coordinate within 1e6 px",
+        shorten(.label),
+        coord(.x),
+        coord(.y)
     )]
     BadCoordinate {
         /// The file.
@@ -293,6 +295,27 @@ fn at(position: &Option<(usize, usize)>) -> String {
     match position {
         Some((line, column)) => format!(" at line {line}, column {column}"),
         None => String::new(),
+    }
+}
+
+/// A value from the file, quoted and cut to 40 characters, for a message.
+fn quoted(s: &str) -> String {
+    const MAX: usize = 40;
+    if s.chars().nth(MAX).is_some() {
+        let head: String = s.chars().take(MAX).collect();
+        format!("{head:?}...")
+    } else {
+        format!("{s:?}")
+    }
+}
+
+/// A pixel coordinate for a message: as written when moderate, in exponent notation when
+/// huge (`1e300` would otherwise print as 301 digits).
+fn coord(x: &f64) -> String {
+    if x.abs() >= 1e9 {
+        format!("{x:e}")
+    } else {
+        x.to_string()
     }
 }
 

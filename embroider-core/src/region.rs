@@ -202,10 +202,40 @@ impl Region {
                         return true;
                     }
                 }
-                self.ray_parity(p)
+                self.cell_parity(c, p)
             }
             None => self.ray_parity(p),
         }
+    }
+
+    /// Crossing-number test local to `p`'s cell `c`: the inside status of the cell's centre
+    /// (from the row parities of [`EdgeGrid::build`]), toggled by every edge that crosses the
+    /// path from the centre vertically to `p`'s height, then horizontally to `p`. Both legs
+    /// lie in the cell, so only its edges count: a row crossed by many edges (the teeth of a
+    /// comb, issue 12) no longer makes each query scan them all.
+    fn cell_parity(&self, c: usize, p: Point) -> bool {
+        let g = &self.grid;
+        let cx = g.origin.x + ((c % g.nx) as f64 + 0.5) * g.cell;
+        let cy = g.origin.y + ((c / g.nx) as f64 + 0.5) * g.cell;
+        let mut inside = g.status[c];
+        for &e in g.cell_edges(c) {
+            let (a, b) = self.edge(e as usize);
+            // Vertical leg x = cx, from cy to p.y.
+            if (a.x > cx) != (b.x > cx) {
+                let y = a.y + (cx - a.x) / (b.x - a.x) * (b.y - a.y);
+                if (y > p.y) != (y > cy) {
+                    inside = !inside;
+                }
+            }
+            // Horizontal leg y = p.y, from cx to p.x (the same half-open rule as the rays).
+            if (a.y > p.y) != (b.y > p.y) {
+                let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+                if (x > p.x) != (x > cx) {
+                    inside = !inside;
+                }
+            }
+        }
+        inside
     }
 
     /// Crossing-number test against the edges of `p`'s grid row only.
@@ -499,7 +529,7 @@ struct EdgeGrid {
     /// Edges overlapping each row's y band, for ray casting.
     row_start: Vec<u32>,
     row_ids: Vec<u32>,
-    /// Inside status of edge-free cells (meaningless for cells with edges).
+    /// Inside status of each cell's centre (by the parity along the row's centre line).
     status: Vec<bool>,
 }
 
@@ -772,5 +802,38 @@ mod tests {
             msg.starts_with("outline crosses itself at (5.000, 5.000) mm"),
             "{msg}"
         );
+    }
+
+    /// A comb (issue 12): the cell-local parity agrees with the row crossing count at points
+    /// spread over teeth, gaps and spine.
+    #[test]
+    fn cell_parity_matches_the_row_parity_on_a_comb() {
+        let teeth = 60;
+        let mut v = Vec::new();
+        for i in 0..teeth {
+            v.push(pt(i as f64, 50.0));
+            v.push(pt(i as f64 + 0.5, 0.0));
+        }
+        v.extend([
+            pt(teeth as f64, 50.0),
+            pt(teeth as f64, 100.0),
+            pt(0.0, 100.0),
+        ]);
+        let r = Region::new(v).unwrap();
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut inside = 0;
+        for _ in 0..20_000 {
+            let p = pt(next() * teeth as f64, next() * 100.0);
+            let c = r.grid.cell_of(p).unwrap();
+            assert_eq!(r.cell_parity(c, p), r.ray_parity(p), "at {p:?}");
+            inside += usize::from(r.contains(p));
+        }
+        assert!(inside > 10_000 && inside < 20_000, "{inside}");
     }
 }

@@ -349,9 +349,13 @@ fn bridge_components(
     params: &JoinParams,
 ) -> usize {
     let n = pos.len();
+    let mut bridges = near_bridges(region, pos, uf, tree);
     let mut stuck = vec![false; n];
-    let mut bridges = 0;
-    while uf.sets > 1 {
+    // Each round either merges two components or marks one stuck, so at most twice as many
+    // rounds as components; the bound only makes that explicit.
+    let mut rounds = 2 * uf.sets;
+    while uf.sets > 1 && rounds > 0 {
+        rounds -= 1;
         // Members per root, in vertex order (deterministic).
         let mut members: Vec<Vec<u32>> = vec![Vec::new(); n];
         for v in 0..n as u32 {
@@ -380,10 +384,30 @@ fn bridge_components(
                 cand.push(((pos[v as usize] - pos[u as usize]).norm_squared(), u, v));
             }
         }
-        cand.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
-        let found = cand
-            .iter()
-            .find(|&&(_, u, v)| admissible(region, pos[u as usize], pos[v as usize]));
+        // The shortest admissible pair, as a full sort would find it, but sorting only the
+        // shortest few (doubling) until one is admissible: usually the first few are.
+        let by_len = |x: &(f64, u32, u32), y: &(f64, u32, u32)| {
+            x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2))
+        };
+        let mut found = None;
+        let mut rest = &mut cand[..];
+        let mut chunk = 256;
+        while !rest.is_empty() {
+            let k = chunk.min(rest.len());
+            if k < rest.len() {
+                rest.select_nth_unstable_by(k - 1, by_len);
+            }
+            let (head, tail) = rest.split_at_mut(k);
+            head.sort_unstable_by(by_len);
+            found = head
+                .iter()
+                .find(|&&(_, u, v)| admissible(region, pos[u as usize], pos[v as usize]));
+            if found.is_some() {
+                break;
+            }
+            rest = tail;
+            chunk *= 2;
+        }
         match found {
             Some(&(_, u, v)) => {
                 uf.union(u, v);
@@ -401,6 +425,130 @@ fn bridge_components(
     }
     bridges
 }
+
+/// Near neighbours of every vertex in other components, from a uniform grid over the
+/// vertices (cells about two mean spacings wide, the 5 x 5 cells around each vertex), as
+/// bridge candidates: shortest first, each taken when it joins two components and stays in
+/// the region. This pass is linear in the vertices (at most [`NEAR_BRIDGES_PER_VERTEX`]
+/// candidates each) and leaves few components, often none, to the exhaustive search of
+/// [`bridge_components`], which would otherwise run once per component over up to
+/// `max_bridge_candidates` pairs: a comb-shaped region, whose teeth the triangulation's
+/// admissible connectors do not reach, made that quadratic in the teeth (issue 12).
+fn near_bridges(
+    region: &Region,
+    pos: &[Point],
+    uf: &mut UnionFind,
+    tree: &mut Vec<JoinEdge>,
+) -> usize {
+    let n = pos.len();
+    if uf.sets <= 1 || n < 2 {
+        return 0;
+    }
+    let (mut lo, mut hi) = (pos[0], pos[0]);
+    for p in pos {
+        lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
+        hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
+    }
+    let (w, h) = ((hi.x - lo.x).max(1e-9), (hi.y - lo.y).max(1e-9));
+    let cell = (2.0 * (w * h / n as f64).sqrt()).max(w.max(h) / 4096.0);
+    let nx = (w / cell).floor() as usize + 1;
+    let ny = (h / cell).floor() as usize + 1;
+    let cell_of = |p: Point| {
+        let cx = (((p.x - lo.x) / cell) as usize).min(nx - 1);
+        let cy = (((p.y - lo.y) / cell) as usize).min(ny - 1);
+        (cx, cy)
+    };
+    // Vertices bucketed by cell (counting sort).
+    let mut start = vec![0u32; nx * ny + 1];
+    for &p in pos {
+        let (cx, cy) = cell_of(p);
+        start[cy * nx + cx + 1] += 1;
+    }
+    for c in 0..nx * ny {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut ids = vec![0u32; n];
+    for (v, &p) in pos.iter().enumerate() {
+        let (cx, cy) = cell_of(p);
+        let c = cy * nx + cx;
+        ids[fill[c] as usize] = v as u32;
+        fill[c] += 1;
+    }
+    let mut bridges = 0;
+    let mut near: Vec<(f64, u32, u32)> = Vec::new();
+    // Pass k looks 2^(k+1) cells around each vertex outside the largest component and keeps
+    // its 8 * 2^k nearest in other components: a few wide passes reach the components the
+    // first, narrow one left, and each pass only visits the vertices still apart.
+    for pass in 0..NEAR_BRIDGE_PASSES {
+        if uf.sets <= 1 {
+            break;
+        }
+        let reach = 2usize << pass;
+        let per_vertex = NEAR_BRIDGES_PER_VERTEX << pass;
+        let roots: Vec<u32> = (0..n as u32).map(|v| uf.find(v)).collect();
+        let largest = (0..n as u32)
+            .max_by_key(|&r| {
+                (
+                    uf.size[r as usize] * u32::from(roots[r as usize] == r),
+                    u32::MAX - r,
+                )
+            })
+            .unwrap_or(0);
+        let mut cand: Vec<(f64, u32, u32)> = Vec::new();
+        for (u, &p) in pos.iter().enumerate() {
+            // The first pass looks from every vertex; later ones only from those apart from
+            // the largest component (their candidates include the ones into it).
+            if pass > 0 && roots[u] == largest {
+                continue;
+            }
+            let (cx, cy) = cell_of(p);
+            near.clear();
+            for y in cy.saturating_sub(reach)..(cy + reach + 1).min(ny) {
+                for x in cx.saturating_sub(reach)..(cx + reach + 1).min(nx) {
+                    let c = y * nx + x;
+                    for &v in &ids[start[c] as usize..start[c + 1] as usize] {
+                        if roots[v as usize] != roots[u] && (pass > 0 || v as usize > u) {
+                            let (a, b) = (u.min(v as usize) as u32, u.max(v as usize) as u32);
+                            near.push(((pos[v as usize] - p).norm_squared(), a, b));
+                        }
+                    }
+                }
+            }
+            let keep = per_vertex.min(near.len());
+            if keep < near.len() {
+                near.select_nth_unstable_by(keep, |x, y| {
+                    x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2))
+                });
+            }
+            cand.extend_from_slice(&near[..keep]);
+        }
+        cand.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        cand.dedup();
+        for &(_, u, v) in &cand {
+            if uf.sets <= 1 {
+                break;
+            }
+            if uf.find(u) != uf.find(v) && admissible(region, pos[u as usize], pos[v as usize]) {
+                uf.union(u, v);
+                tree.push(JoinEdge {
+                    a: u,
+                    b: v,
+                    kind: JoinEdgeKind::Bridge,
+                });
+                bridges += 1;
+            }
+        }
+    }
+    bridges
+}
+
+/// Most bridge candidates kept per vertex by [`near_bridges`] (its nearest in other
+/// components); our choice, enough for the comb and feather designs.
+const NEAR_BRIDGES_PER_VERTEX: usize = 8;
+
+/// Passes of [`near_bridges`], each looking twice as far (2 to 16 cells).
+const NEAR_BRIDGE_PASSES: usize = 4;
 
 /// Depth-first walk of the spanning forest from `root`: every tree edge is traversed out and
 /// back (paper section 3.5). At each vertex the next vertex of the same line comes first, so

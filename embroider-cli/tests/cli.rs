@@ -370,6 +370,58 @@ fn bad_options_are_usage_errors() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// Issue 12: a design that would need more than the memory budget is refused at once, with
+/// the options to change, instead of aborting minutes later; normal sizes still convert.
+#[test]
+fn too_much_work_is_refused_before_starting() {
+    let (dir, design) = demo("too-much-work");
+    let dst = dir.join("out.dst");
+    for extra in [
+        &["--size-mm", "2000"][..],
+        &["--size-mm", "100", "--thread-mm", "0.05"][..],
+    ] {
+        let before = entries(&dir);
+        let t = std::time::Instant::now();
+        let mut args = vec!["convert", s(&design), "-o", s(&dst)];
+        args.extend_from_slice(extra);
+        let out = run(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{extra:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.starts_with("embroider: ")
+                && err.contains("demo.json: the design would need about ")
+                && err
+                    .trim_end()
+                    .ends_with("lower --size-mm or raise --thread-mm"),
+            "{err}"
+        );
+        assert!(
+            t.elapsed().as_secs_f64() < 10.0,
+            "{extra:?} took {:?}",
+            t.elapsed()
+        );
+        assert_eq!(entries(&dir), before);
+    }
+    let dst = dir.join("ok.dst");
+    for size in ["30", "100"] {
+        let out = run(&[
+            "convert",
+            s(&design),
+            "-o",
+            s(&dst),
+            "--size-mm",
+            size,
+            "-q",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
 #[test]
 fn missing_output_folder_fails_before_any_work() {
     let (dir, design) = demo("no-folder");

@@ -146,6 +146,22 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// The design would need more memory than the budget
+    /// ([`crate::PipelineParams::memory_budget_bytes`]); refused before any work.
+    #[error(
+        "{source_name}: the design would need about {} ({}), above the budget of {}; lower --size-mm or raise --thread-mm",
+        gib(*bytes), stitch_count(*stitches), gib(*budget_bytes as f64)
+    )]
+    TooMuchWork {
+        /// The document.
+        source_name: String,
+        /// Estimated peak memory, bytes ([`crate::WorkEstimate::bytes`]).
+        bytes: f64,
+        /// Estimated stitches ([`crate::WorkEstimate::stitches`]).
+        stitches: f64,
+        /// The budget, bytes.
+        budget_bytes: u64,
+    },
     /// One region could not be converted.
     #[error("{source_name}: {label}: {reason}")]
     Region {
@@ -172,5 +188,24 @@ pub(crate) fn check_finite(line: usize, points: &[embroider_core::Point]) -> Res
             y: points[index].y,
         }),
         None => Ok(()),
+    }
+}
+
+/// `1.5 GiB`, `300 MiB`.
+fn gib(bytes: f64) -> String {
+    let g = bytes / f64::from(1u32 << 30);
+    if g >= 1.0 {
+        format!("{g:.1} GiB")
+    } else {
+        format!("{:.0} MiB", bytes / f64::from(1u32 << 20))
+    }
+}
+
+/// `about 3.1 M stitches`, `about 73000 stitches`.
+fn stitch_count(n: f64) -> String {
+    if n >= 1e6 {
+        format!("about {:.1} M stitches", n / 1e6)
+    } else {
+        format!("about {} stitches", (n / 1000.0).round() as u64 * 1000)
     }
 }

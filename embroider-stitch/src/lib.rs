@@ -54,8 +54,9 @@ pub use metrics::{
     density_error, direction_error,
 };
 pub use pipeline::{
-    DEFAULT_PALETTE, DEFAULT_TRADE_OFF, Palette, PipelineOutput, PipelineParams, Progress,
-    SewingOrder, convert, demo_document,
+    BYTES_PER_AREA_CELL, BYTES_PER_GRID_CELL, DEFAULT_PALETTE, DEFAULT_TRADE_OFF,
+    MEMORY_BUDGET_BYTES, Palette, PipelineOutput, PipelineParams, Progress, SewingOrder,
+    WorkEstimate, convert, demo_document, estimate_work,
 };
 pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
 pub use preview::{

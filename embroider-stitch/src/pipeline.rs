@@ -117,6 +117,70 @@ impl SewingOrder {
 /// unchanged (5.2 % / 5.6 % against 5.1 % / 5.5 %). See `docs/color.md`.
 pub const DEFAULT_TRADE_OFF: f64 = 0.5;
 
+/// The memory [`convert`] may expect to need, in bytes: 1 GiB, the default of
+/// [`PipelineParams::memory_budget_bytes`]. A design whose [`WorkEstimate`] is larger is
+/// refused before any work ([`Error::TooMuchWork`]) instead of running for minutes and
+/// aborting when an allocation fails (issue 12: the feather at `--size-mm 2000` needed
+/// 8.9 GiB and 363 s). At 1 GiB the feather can be sewn up to about 600 mm at the default
+/// 0.4 mm thread, beyond the largest machine hoops (about 400 mm), and down to about 0.065 mm
+/// thread at 100 mm; the measured peaks are in `docs/benchmarks.md`.
+pub const MEMORY_BUDGET_BYTES: u64 = 1 << 30;
+
+/// Peak bytes per thread cell (a square of side `b`, the thread width) of the regions'
+/// area: the streamlines (a vertex every `b / 2`, lines `b` apart), the regulariser's
+/// unknowns and the joiner's graph all grow as `area / b^2`. With
+/// [`BYTES_PER_GRID_CELL`], fitted to peaks measured with `/usr/bin/time -f %M`: the
+/// feather at 0.05 mm thread (100 mm) 1.68 GB, the built-in demo 1.26 GB; checked on the
+/// feather at 400 mm (452 MB, estimate 412 MB) and 2000 mm (8.9 GiB, estimate 9.6 GiB).
+pub const BYTES_PER_AREA_CELL: f64 = 850.0;
+
+/// Peak bytes per cell of the engine's grids (spacing `b`, over each region's bounding
+/// box: the divergence grid, the density and direction rasters). See
+/// [`BYTES_PER_AREA_CELL`].
+pub const BYTES_PER_GRID_CELL: f64 = 220.0;
+
+/// The work a design will take, estimated from its outlines and the options before any
+/// is done ([`estimate_work`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct WorkEstimate {
+    /// Thread cells of the regions' area, summed over regions: area / `b^2`.
+    pub area_cells: f64,
+    /// Cells of the engine's grids, summed over regions: bounding-box area / `b^2`.
+    pub grid_cells: f64,
+    /// Thread length, mm: about 3 area / `b` (background at spacing `b`, the foreground at
+    /// most as much again, the connectors sewn out and back; the feather measures 2.8).
+    pub thread_mm: f64,
+    /// Stitches: the thread length over 80 % of the longest stitch (the feather measures an
+    /// average stitch of 2.5 mm at the 3 mm default).
+    pub stitches: f64,
+    /// Peak memory, bytes.
+    pub bytes: f64,
+}
+
+/// Estimates the work of converting `design` with `params` (see [`WorkEstimate`]).
+pub fn estimate_work(
+    design: &embroider_fields::LabelmeDesign,
+    params: &PipelineParams,
+) -> WorkEstimate {
+    let b = params.thread_mm;
+    let (mut grid_cells, mut area) = (0.0, 0.0);
+    for r in &design.regions {
+        let bb = r.region.bbox();
+        grid_cells += (bb.width() / b + 1.0) * (bb.height() / b + 1.0);
+        area += r.region.area();
+    }
+    let area_cells = area / (b * b);
+    let thread_mm = 3.0 * area / b;
+    WorkEstimate {
+        area_cells,
+        grid_cells,
+        thread_mm,
+        stitches: thread_mm / (0.8 * params.plan.max_stitch_mm),
+        bytes: BYTES_PER_AREA_CELL * area_cells + BYTES_PER_GRID_CELL * grid_cells,
+    }
+}
+
 /// Parameters of [`convert`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct PipelineParams {
@@ -159,6 +223,9 @@ pub struct PipelineParams {
     pub plan: PlanParams,
     /// Layers into the design. Default: [`LayerParams::default`].
     pub layer: LayerParams,
+    /// The largest [`WorkEstimate::bytes`] [`convert`] accepts. Default:
+    /// [`MEMORY_BUDGET_BYTES`], 1 GiB.
+    pub memory_budget_bytes: u64,
 }
 
 impl Default for PipelineParams {
@@ -177,6 +244,7 @@ impl Default for PipelineParams {
             field: StrokeFieldParams::default(),
             plan: PlanParams::default(),
             layer: LayerParams::default(),
+            memory_budget_bytes: MEMORY_BUDGET_BYTES,
         }
     }
 }
@@ -205,6 +273,7 @@ impl PipelineParams {
         )?;
         self.plan.validate()?;
         self.layer.validate()?;
+        require_positive("memory_budget_bytes", self.memory_budget_bytes as f64)?;
         Ok(())
     }
 }
@@ -291,6 +360,15 @@ pub fn convert(
     let design = doc.to_design(&DesignOptions {
         size_mm: params.size_mm,
     })?;
+    let work = estimate_work(&design, params);
+    if work.bytes > params.memory_budget_bytes as f64 {
+        return Err(Error::TooMuchWork {
+            source_name: src,
+            bytes: work.bytes,
+            stitches: work.stitches,
+            budget_bytes: params.memory_budget_bytes,
+        });
+    }
     let bytes = design.image_bytes()?;
     let image = decode_image(&bytes).map_err(|e| Error::Input {
         source_name: src.clone(),
@@ -847,5 +925,37 @@ mod tests {
             .install(|| convert(&doc, &params, &mut |_| {}))
             .unwrap();
         assert_eq!(a.design, b.design);
+    }
+
+    /// Issue 12: the estimate grows as size^2 and 1 / b^2, and a design above the budget is
+    /// refused with the estimate in the message.
+    #[test]
+    fn work_above_the_budget_is_refused() {
+        let doc = demo_document().unwrap();
+        let at = |size_mm: f64, thread_mm: f64| {
+            let params = PipelineParams {
+                size_mm,
+                thread_mm,
+                ..PipelineParams::default()
+            };
+            let design = doc.to_design(&DesignOptions { size_mm }).unwrap();
+            (estimate_work(&design, &params), params)
+        };
+        let (base, _) = at(100.0, 0.4);
+        let (big, params) = at(2000.0, 0.4);
+        assert!((big.area_cells / base.area_cells - 400.0).abs() < 1e-6);
+        assert!((big.stitches / base.stitches - 400.0).abs() < 1e-6);
+        assert!(base.bytes < 0.1 * MEMORY_BUDGET_BYTES as f64, "{base:?}");
+        let (fine, _) = at(100.0, 0.05);
+        assert!(fine.bytes > MEMORY_BUDGET_BYTES as f64, "{fine:?}");
+        let err = convert(&doc, &params, &mut |_| {}).unwrap_err();
+        assert!(matches!(err, Error::TooMuchWork { .. }), "{err}");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("the design would need about ")
+                && msg.contains("M stitches")
+                && msg.ends_with("lower --size-mm or raise --thread-mm"),
+            "{msg}"
+        );
     }
 }

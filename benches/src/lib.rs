@@ -174,3 +174,40 @@ pub fn regularizer_instance(vertices: usize, seed: u64) -> (Region, Vec<Vec<Poin
         .collect();
     (region, lines)
 }
+
+/// The outline of a comb (issue 12) in a `size` x `size` px image: `teeth` sawtooth teeth
+/// from y = `size` / 2 up to y = 0, each `size / teeth` px wide at the base, over a solid
+/// spine down to y = `size`; `2 teeth + 3` vertices. The same shape as
+/// `benches/scripts/comb.py`.
+pub fn comb_outline(teeth: usize, size: f64) -> Vec<Point> {
+    let pitch = size / teeth as f64;
+    let mut v = Vec::with_capacity(2 * teeth + 3);
+    for i in 0..teeth {
+        v.push(pt(i as f64 * pitch, size / 2.0));
+        v.push(pt((i as f64 + 0.5) * pitch, 0.0));
+    }
+    v.extend([pt(size, size / 2.0), pt(size, size), pt(0.0, size)]);
+    v
+}
+
+/// A Labelme document with one comb region `region-1` ([`comb_outline`], 400 px), a
+/// horizontal stroke `direction-1` across its spine and an embedded 400 x 400 px gradient
+/// image: the design whose joining was quadratic in the teeth (issue 12).
+pub fn comb_document(teeth: usize) -> embroider_fields::LabelmeDocument {
+    use image::ImageEncoder as _;
+    let n = 400u32;
+    let img = image::RgbImage::from_fn(n, n, |x, y| {
+        image::Rgb([(40 + x * 200 / n) as u8, (60 + y * 180 / n) as u8, 120])
+    });
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(img.as_raw(), n, n, image::ExtendedColorType::Rgb8)
+        .expect("encoding a PNG into memory does not fail");
+    embroider_fields::LabelmeDocument::builder()
+        .image_path("comb.png")
+        .image_data(&png)
+        .image_size(n, n)
+        .region(1, comb_outline(teeth, f64::from(n)))
+        .line(1, pt(50.0, 300.0), pt(350.0, 300.0))
+        .build()
+}

@@ -312,7 +312,12 @@ pub fn admissible(region: &Region, a: Point, b: Point) -> bool {
     if len == 0.0 {
         return region.contains(a);
     }
-    if !region.contains(a + d * 0.5) {
+    // Every interior point of an admissible connector is inside: a few point tests reject
+    // most connectors across a gap of the outline before the exact crossing test.
+    if [0.5, 0.25, 0.75, 0.125, 0.375, 0.625, 0.875]
+        .iter()
+        .any(|&t| !region.contains(a + d * t))
+    {
         return false;
     }
     // Leave out 1 micrometre at each end, where a line vertex may lie on the outline.
@@ -384,32 +389,11 @@ fn bridge_components(
                 cand.push(((pos[v as usize] - pos[u as usize]).norm_squared(), u, v));
             }
         }
-        // The shortest admissible pair, as a full sort would find it, but sorting only the
-        // shortest few (doubling) until one is admissible: usually the first few are.
-        let by_len = |x: &(f64, u32, u32), y: &(f64, u32, u32)| {
-            x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2))
-        };
-        let mut found = None;
-        let mut rest = &mut cand[..];
-        let mut chunk = 256;
-        while !rest.is_empty() {
-            let k = chunk.min(rest.len());
-            if k < rest.len() {
-                rest.select_nth_unstable_by(k - 1, by_len);
-            }
-            let (head, tail) = rest.split_at_mut(k);
-            head.sort_unstable_by(by_len);
-            found = head
-                .iter()
-                .find(|&&(_, u, v)| admissible(region, pos[u as usize], pos[v as usize]));
-            if found.is_some() {
-                break;
-            }
-            rest = tail;
-            chunk *= 2;
-        }
+        let found = shortest_admissible(&mut cand, |u, v| {
+            admissible(region, pos[u as usize], pos[v as usize])
+        });
         match found {
-            Some(&(_, u, v)) => {
+            Some((_, u, v)) => {
                 uf.union(u, v);
                 let r = uf.find(u) as usize;
                 stuck[r] = false;
@@ -426,12 +410,13 @@ fn bridge_components(
     bridges
 }
 
-/// Near neighbours of every vertex in other components, from a uniform grid over the
-/// vertices (cells about two mean spacings wide, the 5 x 5 cells around each vertex), as
-/// bridge candidates: shortest first, each taken when it joins two components and stays in
-/// the region. This pass is linear in the vertices (at most [`NEAR_BRIDGES_PER_VERTEX`]
-/// candidates each) and leaves few components, often none, to the exhaustive search of
-/// [`bridge_components`], which would otherwise run once per component over up to
+/// Bridges between components from near neighbours in a uniform grid over the vertices
+/// (cells about two mean spacings wide), in passes that look twice as far each (see the
+/// loop): the candidates of a pass are taken shortest first, each when it joins two
+/// components and stays in the region. The first pass is linear in the vertices (at most
+/// [`NEAR_BRIDGES_PER_VERTEX`] candidates each), later ones visit only the vertices
+/// outside the largest component. What is left, usually nothing, goes to the exhaustive
+/// search of [`bridge_components`], which runs once per component over up to
 /// `max_bridge_candidates` pairs: a comb-shaped region, whose teeth the triangulation's
 /// admissible connectors do not reach, made that quadratic in the teeth (issue 12).
 fn near_bridges(
@@ -477,9 +462,10 @@ fn near_bridges(
     }
     let mut bridges = 0;
     let mut near: Vec<(f64, u32, u32)> = Vec::new();
-    // Pass k looks 2^(k+1) cells around each vertex outside the largest component and keeps
-    // its 8 * 2^k nearest in other components: a few wide passes reach the components the
-    // first, narrow one left, and each pass only visits the vertices still apart.
+    // Pass k looks 2^(k+1) cells around each vertex (after the first pass, only those outside
+    // the largest component) and keeps its 8 * 2^k nearest in other components, from pass 3
+    // its nearest admissible one: the wide passes reach the components the narrow ones left,
+    // and visit only the vertices still apart.
     for pass in 0..NEAR_BRIDGE_PASSES {
         if uf.sets <= 1 {
             break;
@@ -515,6 +501,17 @@ fn near_bridges(
                     }
                 }
             }
+            if pass >= NEAR_BRIDGE_VISIBLE_PASS {
+                // The widest passes keep, per vertex, its nearest admissible partner: the
+                // nearest by distance may all lie across the outline (the next teeth of a
+                // comb), where the k-nearest passes only found more of them.
+                if let Some(c) = shortest_admissible(&mut near, |a, b| {
+                    admissible(region, pos[a as usize], pos[b as usize])
+                }) {
+                    cand.push(c);
+                }
+                continue;
+            }
             let keep = per_vertex.min(near.len());
             if keep < near.len() {
                 near.select_nth_unstable_by(keep, |x, y| {
@@ -543,12 +540,44 @@ fn near_bridges(
     bridges
 }
 
+/// The shortest pair of `cand` that `ok` accepts (ties by vertex indices), as a full sort
+/// would find it, but sorting only the shortest few (256, then doubling) until one is
+/// accepted: usually one of the first is.
+fn shortest_admissible(
+    cand: &mut [(f64, u32, u32)],
+    ok: impl Fn(u32, u32) -> bool,
+) -> Option<(f64, u32, u32)> {
+    let by_len = |x: &(f64, u32, u32), y: &(f64, u32, u32)| {
+        x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2))
+    };
+    let mut rest = cand;
+    let mut chunk = 256;
+    while !rest.is_empty() {
+        let k = chunk.min(rest.len());
+        if k < rest.len() {
+            rest.select_nth_unstable_by(k - 1, by_len);
+        }
+        let (head, tail) = rest.split_at_mut(k);
+        head.sort_unstable_by(by_len);
+        if let Some(&c) = head.iter().find(|&&(_, u, v)| ok(u, v)) {
+            return Some(c);
+        }
+        rest = tail;
+        chunk *= 2;
+    }
+    None
+}
+
 /// Most bridge candidates kept per vertex by [`near_bridges`] (its nearest in other
 /// components); our choice, enough for the comb and feather designs.
 const NEAR_BRIDGES_PER_VERTEX: usize = 8;
 
-/// Passes of [`near_bridges`], each looking twice as far (2 to 16 cells).
-const NEAR_BRIDGE_PASSES: usize = 4;
+/// Passes of [`near_bridges`], each looking twice as far (2 to 64 cells).
+const NEAR_BRIDGE_PASSES: usize = 6;
+
+/// The first pass of [`near_bridges`] (16 cells) that keeps per vertex the nearest
+/// admissible partner rather than the nearest few.
+const NEAR_BRIDGE_VISIBLE_PASS: usize = 3;
 
 /// Depth-first walk of the spanning forest from `root`: every tree edge is traversed out and
 /// back (paper section 3.5). At each vertex the next vertex of the same line comes first, so

@@ -152,22 +152,6 @@ fn exercise(bytes: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
-/// `msg` without the shape labels it quotes: cutting long labels in messages is the other
-/// half of issue 12 (a separate change); every other part must be short here.
-fn without_labels(msg: &str, bytes: &[u8]) -> String {
-    let mut out = msg.to_owned();
-    if let Ok(v) = serde_json::from_slice::<serde_json::Value>(bytes)
-        && let Some(shapes) = v.get("shapes").and_then(|s| s.as_array())
-    {
-        for label in shapes.iter().filter_map(|s| s.get("label")?.as_str()) {
-            if label.chars().count() > 40 {
-                out = out.replace(label, "<label>");
-            }
-        }
-    }
-    out
-}
-
 #[test]
 fn mutated_documents_never_panic_and_fail_in_one_short_line() {
     let text = base();
@@ -184,11 +168,10 @@ fn mutated_documents_never_panic_and_fail_in_one_short_line() {
             Ok(Err(msg)) => {
                 err += 1;
                 let head: String = msg.chars().take(2 * MAX_MESSAGE).collect();
-                let measured = without_labels(&msg, &bytes);
                 assert!(
-                    measured.chars().count() < MAX_MESSAGE && !msg.contains(['\n', '\r']),
+                    msg.chars().count() < MAX_MESSAGE && !msg.contains(['\n', '\r']),
                     "case {case}: message of {} chars: {head}\ninput: {}",
-                    measured.chars().count(),
+                    msg.chars().count(),
                     shown()
                 );
             }

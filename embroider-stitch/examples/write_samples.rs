@@ -93,9 +93,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let c = read.counts();
         let b = read.bounds().ok_or("sample has no stitches")?;
         let u = |v: f64| (v * 10.0).round() as i64;
+        // PES carries the threads (version 6 header): the checker compares them too.
+        let threads = if format == Format::Pes {
+            let hex: Vec<String> = design
+                .threads
+                .iter()
+                .map(|t| format!("\"#{:02x}{:02x}{:02x}\"", t.rgb[0], t.rgb[1], t.rgb[2]))
+                .collect();
+            format!(", \"threads\": [{}]", hex.join(", "))
+        } else {
+            String::new()
+        };
         writeln!(
             json,
-            "  {{\"file\": \"{}\", \"format\": \"{}\", \"records\": {}, \"stitches\": {}, \"jumps\": {}, \"trims\": {}, \"color_changes\": {}, \"bounds\": [{}, {}, {}, {}]}}{}",
+            "  {{\"file\": \"{}\", \"format\": \"{}\", \"records\": {}, \"stitches\": {}, \"jumps\": {}, \"trims\": {}, \"color_changes\": {}, \"bounds\": [{}, {}, {}, {}]{}}}{}",
             path.file_name().and_then(|n| n.to_str()).unwrap_or(""),
             format.name(),
             read.stitches.len(),
@@ -107,6 +118,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             u(b.min.y),
             u(b.max.x),
             u(b.max.y),
+            threads,
             if k + 1 < Format::ALL.len() { "," } else { "" },
         )?;
     }

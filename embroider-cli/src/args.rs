@@ -91,6 +91,9 @@ pub struct ConvertArgs {
     /// Angle between background lines and the direction field, in degrees.
     #[arg(long, default_value_t = 90.0, allow_negative_numbers = true)]
     pub background_angle: f64,
+    /// Cut connectors longer than this, in mm (tie off, trim, start again); 0 never cuts.
+    #[arg(long, default_value_t = embroider_stitch::MAX_CONNECTOR_MM, allow_negative_numbers = true)]
+    pub max_connector_mm: f64,
     /// No progress and no summary.
     #[arg(short, long)]
     pub quiet: bool,
@@ -197,6 +200,7 @@ impl ConvertArgs {
             palette,
             max_threads: self.max_threads,
             background_angle_deg: self.background_angle,
+            max_connector_mm: self.max_connector_mm,
             ..defaults
         };
         validate(&params, &self.design.display().to_string())?;

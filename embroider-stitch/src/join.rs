@@ -8,7 +8,8 @@
 //! every tree edge is sewn twice, out and back, as the paper says.
 
 use embroider_core::{
-    DensityField, LineTriangulation, Point, Region, require_positive, triangulate_lines,
+    DensityField, LineTriangulation, Point, Region, require_positive, require_range,
+    triangulate_lines,
 };
 
 use crate::Error;
@@ -34,7 +35,27 @@ pub struct JoinParams {
     /// its triangulation always connects). Larger components are subsampled evenly.
     /// Default: 1,000,000.
     pub max_bridge_candidates: usize,
+    /// Weight `k` of a connector's angle to the lines it joins in its cost
+    /// `w = |e| (1 + k sin^2 theta) / alpha(m)`, `theta` the angle between the connector and
+    /// the lines' tangents at its two ends (mean of the two `sin^2`). A hop along the lines
+    /// (the end of one line to the start of the next, or a shallow one into a neighbour)
+    /// hides among the stitches; one across them is what shows (issue 13). With `k > 3` a
+    /// shallow hop of about `asin(1 / sqrt(k))` costs less than the perpendicular one between
+    /// the same parallel lines. 0 is the paper's cost. Default: [`ACROSS_WEIGHT`].
+    pub across_weight: f64,
+    /// Whether the walk ends at the far end of the route holding the most connector length,
+    /// sewing that route once instead of out and back (see [`JoinedPath::points`]). `false`
+    /// is the paper's closed walk. Default: `true`.
+    pub single_route: bool,
+    /// Connectors (and bridges) longer than this, in mm, are cut: the path ends there and a
+    /// new one starts (a jump in [`JoinedPath::jumps_before`]; the layer ties off and trims
+    /// there). 0 never cuts. Default: 0 (measured in `docs/stitching.md`).
+    pub max_connector_mm: f64,
 }
+
+/// The default [`JoinParams::across_weight`], measured on the feather and the eagle
+/// (`docs/stitching.md`).
+pub const ACROSS_WEIGHT: f64 = 0.0;
 
 impl Default for JoinParams {
     fn default() -> JoinParams {
@@ -43,6 +64,9 @@ impl Default for JoinParams {
             min_density: 0.05,
             merge_tolerance_mm: 1e-6,
             max_bridge_candidates: 1_000_000,
+            across_weight: ACROSS_WEIGHT,
+            single_route: true,
+            max_connector_mm: 0.0,
         }
     }
 }
@@ -53,6 +77,8 @@ impl JoinParams {
         require_positive("min_density", self.min_density)?;
         require_positive("merge_tolerance_mm", self.merge_tolerance_mm)?;
         require_positive("max_bridge_candidates", self.max_bridge_candidates as f64)?;
+        require_range("across_weight", self.across_weight, 0.0, 1000.0)?;
+        require_range("max_connector_mm", self.max_connector_mm, 0.0, 1e6)?;
         if let Some(e) = self.entry
             && !(e.x.is_finite() && e.y.is_finite())
         {
@@ -100,14 +126,21 @@ pub struct JoinedPath {
     pub vertices: Vec<u32>,
     /// Indices `i` into `points` where `points[i - 1] -> points[i]` is a jump rather than a
     /// move along the path: only where a component could not be reached by any connector
-    /// inside the region. Empty for a connected layer.
+    /// inside the region, or where [`JoinParams::max_connector_mm`] cut a connector. Empty
+    /// for a connected layer.
     pub jumps_before: Vec<usize>,
     /// The spanning forest: every streamline segment, then the chosen connectors and bridges.
     pub tree: Vec<JoinEdge>,
-    /// Thread laid along connectors and bridges, in mm: each is walked twice, so this is
-    /// twice their total length. This is the stitching that runs against the direction field.
+    /// Thread laid along connectors and bridges, in mm: each is walked twice, out and back,
+    /// except those on the single route (see [`JoinParams::single_route`]), walked once. This
+    /// is the stitching that runs against the direction field.
     pub connector_length_mm: f64,
-    /// Thread laid along streamline segments, in mm (twice the lines' total length).
+    /// Connectors and bridges in the spanning forest (after any cut).
+    pub connectors: usize,
+    /// The longest of them, in mm (0 without any).
+    pub longest_connector_mm: f64,
+    /// Thread laid along streamline segments, in mm (twice the lines' total length, less the
+    /// single route's lines).
     pub line_length_mm: f64,
     /// Connected components of the graph of streamline segments and admissible cross edges
     /// (1 for a well-formed layer).
@@ -200,6 +233,7 @@ where
     // Candidate connectors with the paper's cost w = |e| / alpha(midpoint).
     let mut rejected = 0;
     let mut candidates: Vec<(f64, u32, u32)> = Vec::with_capacity(tri.cross_edges.len());
+    let tangent = tangents(lines);
     for &(a, b) in &tri.cross_edges {
         let (a, b) = (a.min(b), a.max(b));
         if line_of[a as usize] == line_of[b as usize] {
@@ -216,7 +250,16 @@ where
             .filter(|d| d.is_finite())
             .unwrap_or(0.0)
             .max(params.min_density);
-        candidates.push(((pb - pa).norm() / alpha, a, b));
+        let len = (pb - pa).norm();
+        let across = if len > 0.0 {
+            let d = (pb - pa) / len;
+            let (ta, tb) = (tangent[a as usize], tangent[b as usize]);
+            let (sa, sb) = (d.x * ta.y - d.y * ta.x, d.x * tb.y - d.y * tb.x);
+            0.5 * (sa * sa + sb * sb)
+        } else {
+            0.0
+        };
+        candidates.push((len * (1.0 + params.across_weight * across) / alpha, a, b));
     }
     // Costs are finite and non-negative, so their bit patterns sort like the values.
     candidates.sort_unstable_by_key(|&(c, a, b)| (c.to_bits(), a, b));
@@ -248,16 +291,45 @@ where
     let components = uf.sets;
     let bridges = bridge_components(region, &pos, &mut uf, &mut tree, params);
 
+    if params.max_connector_mm > 0.0 {
+        tree.retain(|e| {
+            e.kind == JoinEdgeKind::Line
+                || (pos[e.b as usize] - pos[e.a as usize]).norm() <= params.max_connector_mm
+        });
+    }
     let root = match params.entry {
         Some(e) => nearest(&pos, e, |_| true).unwrap_or(0),
         None => 0,
     };
-    let mut path = traverse(&pos, &tree, root);
+    let mut path = traverse(&pos, &tree, root, params.single_route);
+    for e in &tree {
+        if e.kind != JoinEdgeKind::Line {
+            let len = (pos[e.b as usize] - pos[e.a as usize]).norm();
+            path.connectors += 1;
+            path.longest_connector_mm = path.longest_connector_mm.max(len);
+        }
+    }
     path.tree = tree;
     path.components = components;
     path.bridges = bridges;
     path.rejected_connectors = rejected;
     Ok(path)
+}
+
+/// The unit tangent of every line vertex (flat, line by line): the direction of the chord
+/// between its neighbours on the line (its one neighbour at an end); zero on a line of one
+/// point or repeated points.
+fn tangents(lines: &[Vec<Point>]) -> Vec<embroider_core::Vector> {
+    let mut out = Vec::with_capacity(lines.iter().map(Vec::len).sum());
+    for line in lines {
+        for i in 0..line.len() {
+            let (p, q) = (line[i.saturating_sub(1)], line[(i + 1).min(line.len() - 1)]);
+            let d = q - p;
+            let n = d.norm();
+            out.push(if n > 0.0 { d / n } else { d * 0.0 });
+        }
+    }
+    out
 }
 
 fn check_finite_lines(lines: &[Vec<Point>]) -> Result<(), Error> {
@@ -579,12 +651,16 @@ const NEAR_BRIDGE_PASSES: usize = 6;
 /// admissible partner rather than the nearest few.
 const NEAR_BRIDGE_VISIBLE_PASS: usize = 3;
 
-/// Depth-first walk of the spanning forest from `root`: every tree edge is traversed out and
-/// back (paper section 3.5). At each vertex the next vertex of the same line comes first, so
-/// the outward pass sews each line in one run and the excursions to neighbouring lines
-/// happen on the way back. Components the forest does not connect are reached by a jump,
-/// starting at their vertex nearest to the current position.
-fn traverse(pos: &[Point], tree: &[JoinEdge], root: u32) -> JoinedPath {
+/// Depth-first walk of the spanning forest from `root`. Every tree edge is traversed out
+/// and back (paper section 3.5) except those on the route from the root to the walk's end,
+/// which are sewn once: the end is the vertex whose route from the root holds the most
+/// connector length (issue 13: a connector sewn once shows half as much), and at each vertex
+/// of that route the excursions come first and the step along the route last. Elsewhere the
+/// next vertex of the same line comes first, so the outward pass sews each line in one run
+/// and the excursions to neighbouring lines happen on the way back. Components the forest
+/// does not connect are reached by a jump, starting at their vertex nearest to the current
+/// position.
+fn traverse(pos: &[Point], tree: &[JoinEdge], root: u32, single_route: bool) -> JoinedPath {
     let n = pos.len();
     // Adjacency in CSR form, each vertex's neighbours ordered by (kind, neighbour).
     let mut deg = vec![0u32; n + 1];
@@ -613,37 +689,73 @@ fn traverse(pos: &[Point], tree: &[JoinEdge], root: u32) -> JoinedPath {
         ..JoinedPath::default()
     };
     let mut visited = vec![false; n];
+    // The step along the route to the walk's end, per vertex (u32::MAX off the route).
+    let mut route_next = vec![u32::MAX; n];
+    let mut parent = vec![u32::MAX; n];
+    let mut weight = vec![0.0f64; n];
+    let mut order: Vec<u32> = Vec::new();
     let mut next_root = Some(root);
-    // (vertex, next adjacency slot, kind of the edge that led here)
-    let mut stack: Vec<(u32, u32, JoinEdgeKind)> = Vec::new();
+    // (vertex, next adjacency slot, kind of the edge that led here, route step taken)
+    let mut stack: Vec<(u32, u32, JoinEdgeKind, bool)> = Vec::new();
     while let Some(r) = next_root {
         if !out.points.is_empty() {
             out.jumps_before.push(out.points.len());
         }
+        if single_route {
+            mark_route(
+                pos,
+                &adj,
+                &deg,
+                r,
+                &mut parent,
+                &mut weight,
+                &mut order,
+                &mut route_next,
+            );
+        }
         visited[r as usize] = true;
         out.points.push(pos[r as usize]);
         out.vertices.push(r);
-        stack.push((r, deg[r as usize], JoinEdgeKind::Line));
+        stack.push((r, deg[r as usize], JoinEdgeKind::Line, false));
         while let Some(top) = stack.last_mut() {
             let v = top.0;
             if top.1 < deg[v as usize + 1] {
                 let (kind, w) = adj[top.1 as usize];
                 top.1 += 1;
-                if visited[w as usize] {
+                if visited[w as usize] || w == route_next[v as usize] {
                     continue;
                 }
                 visited[w as usize] = true;
                 out.add_length(kind, (pos[w as usize] - pos[v as usize]).norm());
                 out.points.push(pos[w as usize]);
                 out.vertices.push(w);
-                stack.push((w, deg[w as usize], kind));
+                stack.push((w, deg[w as usize], kind, false));
+            } else if !top.3 && route_next[v as usize] != u32::MAX {
+                // The excursions are done: step along the route, never to come back.
+                top.3 = true;
+                let w = route_next[v as usize];
+                let kind = adj[deg[v as usize] as usize..deg[v as usize + 1] as usize]
+                    .iter()
+                    .find(|&&(_, x)| x == w)
+                    .map_or(JoinEdgeKind::Line, |&(k, _)| k);
+                visited[w as usize] = true;
+                out.add_length(kind, (pos[w as usize] - pos[v as usize]).norm());
+                out.points.push(pos[w as usize]);
+                out.vertices.push(w);
+                stack.push((w, deg[w as usize], kind, false));
             } else {
                 let kind = top.2;
                 stack.pop();
-                if let Some(&(p, _, _)) = stack.last() {
+                if let Some(&(p, _, _, on_route)) = stack.last()
+                    && !on_route
+                {
                     out.add_length(kind, (pos[p as usize] - pos[v as usize]).norm());
                     out.points.push(pos[p as usize]);
                     out.vertices.push(p);
+                } else if !stack.is_empty() {
+                    // Reached along the route: the rest of the route is sewn, the walk
+                    // ends here.
+                    stack.clear();
                 }
             }
         }
@@ -652,6 +764,60 @@ fn traverse(pos: &[Point], tree: &[JoinEdge], root: u32) -> JoinedPath {
     }
     out.jumps = out.jumps_before.len();
     out
+}
+
+/// Marks in `route_next` the route from `root` to the vertex of its tree whose path from
+/// `root` holds the most connector length (ties: the most line length, then the smaller
+/// index). `parent`, `weight` and `order` are scratch space for the whole forest.
+#[allow(clippy::too_many_arguments)]
+fn mark_route(
+    pos: &[Point],
+    adj: &[(JoinEdgeKind, u32)],
+    deg: &[u32],
+    root: u32,
+    parent: &mut [u32],
+    weight: &mut [f64],
+    order: &mut Vec<u32>,
+    route_next: &mut [u32],
+) {
+    // Connector length counts fully, line length a little: of two routes with the same
+    // connectors the longer one saves more thread.
+    const LINE_WEIGHT: f64 = 1e-3;
+    order.clear();
+    order.push(root);
+    parent[root as usize] = root;
+    weight[root as usize] = 0.0;
+    let mut k = 0;
+    while k < order.len() {
+        let v = order[k];
+        k += 1;
+        for &(kind, w) in &adj[deg[v as usize] as usize..deg[v as usize + 1] as usize] {
+            if w == parent[v as usize] || (w == root && v == root) || parent[w as usize] != u32::MAX
+            {
+                continue;
+            }
+            let len = (pos[w as usize] - pos[v as usize]).norm();
+            let step = match kind {
+                JoinEdgeKind::Line => LINE_WEIGHT * len,
+                JoinEdgeKind::Connector | JoinEdgeKind::Bridge => len,
+            };
+            parent[w as usize] = v;
+            weight[w as usize] = weight[v as usize] + step;
+            order.push(w);
+        }
+    }
+    let mut end = root;
+    for &v in order.iter() {
+        if weight[v as usize] > weight[end as usize] {
+            end = v;
+        }
+    }
+    let mut v = end;
+    while v != root {
+        let p = parent[v as usize];
+        route_next[p as usize] = v;
+        v = p;
+    }
 }
 
 impl JoinedPath {
@@ -722,9 +888,15 @@ mod tests {
             .map(|k| (0..6).map(|i| pt(1.0 + i as f64, 1.0 + k as f64)).collect())
             .collect();
         let alpha = |_: Point| Some(1.0);
-        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        let closed = JoinParams {
+            single_route: false,
+            ..JoinParams::default()
+        };
+        let j = join_lines(&region, &lines, &alpha, &closed).unwrap();
         assert_eq!(j.components, 1);
         assert_eq!(j.jumps, 0);
+        assert_eq!(j.connectors, 3);
+        assert!((j.longest_connector_mm - 1.0).abs() < 1e-9);
         // 4 lines x 5 segments + 3 connectors; every edge walked twice.
         assert_eq!(j.tree.len(), 23);
         assert_eq!(j.points.len(), 2 * 23 + 1);
@@ -786,12 +958,68 @@ mod tests {
             vec![pt(8.0, 8.0), pt(8.0, 9.0)],
         ];
         let alpha = |_: Point| Some(2.0);
-        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        let closed = JoinParams {
+            single_route: false,
+            ..JoinParams::default()
+        };
+        let j = join_lines(&region, &lines, &alpha, &closed).unwrap();
         assert_eq!(j.components, 2);
         assert_eq!(j.bridges, 0);
         assert_eq!(j.jumps, 1);
         assert_eq!(j.runs().count(), 2);
         assert_eq!(j.points.len(), 6);
+        // Each component's own route is sewn once.
+        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        assert_eq!(j.jumps, 1);
+        assert_eq!(j.points.len(), 4);
+    }
+
+    #[test]
+    fn the_single_route_sews_its_connectors_once() {
+        // Parallel lines joined end to end: the tree is a path, every connector is on the
+        // route from the start to the far end, and each is sewn once.
+        let region = square(10.0);
+        let lines: Vec<Vec<Point>> = (0..4)
+            .map(|k| (0..6).map(|i| pt(1.0 + i as f64, 1.0 + k as f64)).collect())
+            .collect();
+        let alpha = |_: Point| Some(1.0);
+        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        assert_eq!(j.connectors, 3);
+        assert!((j.connector_length_mm - 3.0).abs() < 1e-9, "{j:?}");
+        // Every vertex is visited, every step of the path is a tree edge.
+        let mut seen = [false; 24];
+        for &v in &j.vertices {
+            seen[v as usize] = true;
+        }
+        assert!(seen.iter().all(|&s| s));
+        let edges: std::collections::HashSet<(u32, u32)> =
+            j.tree.iter().map(|e| (e.a, e.b)).collect();
+        for w in j.vertices.windows(2) {
+            assert!(edges.contains(&(w[0].min(w[1]), w[0].max(w[1]))), "{w:?}");
+        }
+        assert_ne!(j.points.first(), j.points.last());
+    }
+
+    #[test]
+    fn long_connectors_are_cut() {
+        // Two groups of lines 4 mm apart: with the cut at 2 mm they become two runs.
+        let region = square(20.0);
+        let lines: Vec<Vec<Point>> = [1.0, 2.0, 6.0, 7.0]
+            .iter()
+            .map(|&y| (0..6).map(|i| pt(1.0 + i as f64, y)).collect())
+            .collect();
+        let alpha = |_: Point| Some(1.0);
+        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        assert_eq!((j.jumps, j.connectors), (0, 3));
+        assert!((j.longest_connector_mm - 4.0).abs() < 1e-9);
+        let cut = JoinParams {
+            max_connector_mm: 2.0,
+            ..JoinParams::default()
+        };
+        let j = join_lines(&region, &lines, &alpha, &cut).unwrap();
+        assert_eq!((j.jumps, j.connectors), (1, 2));
+        assert_eq!(j.runs().count(), 2);
+        assert!((j.longest_connector_mm - 1.0).abs() < 1e-9);
     }
 
     #[test]

@@ -47,7 +47,8 @@ pub use formats::{
     write_dst, write_exp, write_jef, write_pes,
 };
 pub use join::{
-    JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, admissible, join_lines, join_lines_with,
+    ACROSS_WEIGHT, JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, admissible, join_lines,
+    join_lines_with,
 };
 pub use metrics::{
     CountsReport, HISTOGRAM_BIN_MM, HISTOGRAM_BINS, LONG_STITCH_MM, LayerReport, LayerTimings,
@@ -55,7 +56,7 @@ pub use metrics::{
     density_error, direction_error,
 };
 pub use pipeline::{
-    BYTES_PER_AREA_CELL, BYTES_PER_GRID_CELL, DEFAULT_PALETTE, DEFAULT_TRADE_OFF,
+    BYTES_PER_AREA_CELL, BYTES_PER_GRID_CELL, DEFAULT_PALETTE, DEFAULT_TRADE_OFF, MAX_CONNECTOR_MM,
     MEMORY_BUDGET_BYTES, Palette, PipelineOutput, PipelineParams, Progress, SewingOrder,
     WorkEstimate, convert, demo_document, estimate_work,
 };

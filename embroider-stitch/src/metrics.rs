@@ -120,6 +120,15 @@ impl StitchHistogram {
         h
     }
 
+    /// The lengths between consecutive points of each run (no length between runs).
+    pub fn from_runs(runs: &[Vec<Point>]) -> StitchHistogram {
+        let mut h = StitchHistogram::default();
+        for w in runs.iter().flat_map(|r| r.windows(2)) {
+            h.add((w[1] - w[0]).norm());
+        }
+        h
+    }
+
     /// The lengths between consecutive `Stitch` records of a design (what the machine sews;
     /// the first stitch after a jump is a penetration, not a length).
     pub fn from_design(design: &Design) -> StitchHistogram {
@@ -142,8 +151,17 @@ impl StitchHistogram {
 /// (0 to 90: a stitch has no orientation), weighted by stitch length and read at the
 /// stitch's midpoint. Stitches where the field is undefined are skipped.
 pub fn direction_error<V: DirectionField + ?Sized>(points: &[Point], field: &V) -> Stats {
-    let samples = points
-        .windows(2)
+    direction_error_runs(std::slice::from_ref(&points.to_vec()), field)
+}
+
+/// [`direction_error`] over the stitches of several runs (none between runs).
+pub(crate) fn direction_error_runs<V: DirectionField + ?Sized>(
+    runs: &[Vec<Point>],
+    field: &V,
+) -> Stats {
+    let samples = runs
+        .iter()
+        .flat_map(|r| r.windows(2))
         .filter_map(|w| {
             let e = w[1] - w[0];
             let len = e.norm();
@@ -210,8 +228,19 @@ pub struct LayerReport {
     /// Relative spacing error of neighbouring lines against `1 / alpha` after the
     /// regulariser.
     pub density_error: Stats,
-    /// Thread along connectors and bridges (each walked twice), in mm.
+    /// Thread along connectors and bridges, in mm (each walked twice, out and back, except
+    /// those on the foreground's single route, walked once).
     pub connector_length_mm: f64,
+    /// Connectors and bridges joining the layer's lines.
+    pub connectors: usize,
+    /// The longest connector, in mm (0 without any).
+    pub longest_connector_mm: f64,
+    /// `connector_length_mm` over the thread of the path before stitch planning (connectors
+    /// plus lines), 0 for an empty layer.
+    pub connector_share: f64,
+    /// Trims inside the layer: where `--max-connector-mm` cut the path or a part of the
+    /// region no connector reaches began.
+    pub trims: usize,
     /// Jumps inside the layer's path (0 for a connected layer).
     pub jumps: usize,
     /// Stitch lengths.

@@ -32,7 +32,7 @@ use rayon::prelude::*;
 
 use crate::metrics::{
     CountsReport, LayerReport, LayerTimings, RegionReport, Report, StitchHistogram, ThreadReport,
-    Timings, density_error, direction_error,
+    Timings, density_error, direction_error_runs,
 };
 use crate::{
     Design, Error, JoinParams, LayerParams, PlanParams, add_layer, join_lines, plan_stitches,
@@ -226,7 +226,17 @@ pub struct PipelineParams {
     /// The largest [`WorkEstimate::bytes`] [`convert`] accepts. Default:
     /// [`MEMORY_BUDGET_BYTES`], 1 GiB.
     pub memory_budget_bytes: u64,
+    /// Connectors longer than this, in mm, are cut: the layer's path ties off, trims and
+    /// starts again ([`JoinParams::max_connector_mm`]). 0 never cuts. Default:
+    /// [`MAX_CONNECTOR_MM`].
+    pub max_connector_mm: f64,
 }
+
+/// The default [`PipelineParams::max_connector_mm`]: 0, never cut (measured in
+/// `docs/stitching.md`: on the feather and the eagle the longest foreground connectors are
+/// about the lines' spacing, and cutting them costs more trims than the checks allow before
+/// it lowers the off-direction thread).
+pub const MAX_CONNECTOR_MM: f64 = 0.0;
 
 impl Default for PipelineParams {
     fn default() -> PipelineParams {
@@ -245,6 +255,7 @@ impl Default for PipelineParams {
             plan: PlanParams::default(),
             layer: LayerParams::default(),
             memory_budget_bytes: MEMORY_BUDGET_BYTES,
+            max_connector_mm: MAX_CONNECTOR_MM,
         }
     }
 }
@@ -274,6 +285,7 @@ impl PipelineParams {
         self.plan.validate()?;
         self.layer.validate()?;
         require_positive("memory_budget_bytes", self.memory_budget_bytes as f64)?;
+        require_range("max_connector_mm", self.max_connector_mm, 0.0, 1000.0)?;
         Ok(())
     }
 }
@@ -316,7 +328,8 @@ pub struct PipelineOutput {
 
 /// One layer of one region, before threads are chosen.
 struct LayerWork {
-    needles: Vec<Point>,
+    /// The needle points of each continuous run, in sewing order.
+    needles: Vec<Vec<Point>>,
     report: LayerReport,
 }
 
@@ -475,12 +488,14 @@ pub fn convert(
             Some(&work[r].background)
         };
         let Some(layer) = layer else { continue };
-        add_layer(
-            &mut out,
-            &layer.needles,
-            &assignment.catalogue.threads[thread],
-            &params.layer,
-        )?;
+        for run in &layer.needles {
+            add_layer(
+                &mut out,
+                run,
+                &assignment.catalogue.threads[thread],
+                &params.layer,
+            )?;
+        }
     }
     out.end();
     let out = out.centered();
@@ -645,7 +660,7 @@ fn foreground_work(
             grid.spec.origin = transform.to_mm(grid.spec.origin);
             grid.spec.spacing *= transform.mm_per_px;
             let density = RasterDensity::from_tone(grid, b).map_err(|e| format!("density: {e}"))?;
-            let entry = p.background.needles.last().copied();
+            let entry = p.background.needles.last().and_then(|r| r.last()).copied();
             let fg = layer(&r.region, &p.field, &density, entry, params, "foreground")
                 .map_err(|e| format!("foreground layer: {e}"))?;
             Some(fg)
@@ -698,6 +713,10 @@ where
         direction_error_deg: Default::default(),
         density_error: Default::default(),
         connector_length_mm: 0.0,
+        connectors: 0,
+        longest_connector_mm: 0.0,
+        connector_share: 0.0,
+        trims: 0,
         jumps: 0,
         stitch_lengths: StitchHistogram::default(),
         timings,
@@ -724,21 +743,55 @@ where
     let t = Instant::now();
     let join = JoinParams {
         entry,
+        // The background is sewn out and back everywhere: sewn once along the route its
+        // lines leave the cover thinner (feather region-3 dE00_lin 3.03 -> 3.27,
+        // docs/stitching.md).
+        single_route: name == "foreground",
+        max_connector_mm: params.max_connector_mm,
         ..JoinParams::default()
     };
     let joined = join_lines(region, &solved.lines, den, &join)?;
     report.timings.join_ms = ms(t);
     report.connector_length_mm = joined.connector_length_mm;
+    report.connectors = joined.connectors;
+    report.longest_connector_mm = joined.longest_connector_mm;
+    let path_mm = joined.connector_length_mm + joined.line_length_mm;
+    if path_mm > 0.0 {
+        report.connector_share = joined.connector_length_mm / path_mm;
+    }
     report.jumps = joined.jumps;
 
+    // Each run is planned on its own, with its own locks; the assembly trims between runs
+    // farther apart than the trim threshold.
     let t = Instant::now();
-    let needles = plan_stitches(&joined.points, &params.plan)?;
+    let mut runs = Vec::with_capacity(joined.jumps + 1);
+    for run in joined.runs() {
+        let needles = plan_stitches(run, &params.plan)?;
+        if !needles.is_empty() {
+            runs.push(needles);
+        }
+    }
     report.timings.plan_ms = ms(t);
-    report.stitches = needles.len();
-    report.stitch_lengths = StitchHistogram::from_points(&needles);
-    report.thread_length_mm = needles.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-    report.direction_error_deg = direction_error(&needles, dir);
-    Ok(LayerWork { needles, report })
+    report.trims = runs
+        .windows(2)
+        .filter(|w| match (w[0].last(), w[1].first()) {
+            (Some(&a), Some(&b)) => (b - a).norm() > params.layer.trim_threshold_mm,
+            _ => false,
+        })
+        .count();
+    let all: Vec<Point> = runs.iter().flatten().copied().collect();
+    report.stitches = all.len();
+    report.stitch_lengths = StitchHistogram::from_runs(&runs);
+    report.thread_length_mm = runs
+        .iter()
+        .flat_map(|r| r.windows(2))
+        .map(|w| (w[1] - w[0]).norm())
+        .sum();
+    report.direction_error_deg = direction_error_runs(&runs, dir);
+    Ok(LayerWork {
+        needles: runs,
+        report,
+    })
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -57,7 +57,15 @@ fn lines_in(region: &Region, spacing: f64, step: f64, wave: f64, phase: f64) -> 
     out
 }
 
-fn check_joined(region: &Region, lines: &[Vec<Point>], j: &JoinedPath) {
+/// Checks a joined path; `closed` when every tree edge must be walked out and back
+/// ([`JoinParams::single_route`] off), `max_connector_mm` the cut (0 for none).
+fn check_joined(
+    region: &Region,
+    lines: &[Vec<Point>],
+    j: &JoinedPath,
+    closed: bool,
+    max_connector_mm: f64,
+) {
     let n: usize = lines.iter().map(Vec::len).sum();
     let flat: Vec<Point> = lines.iter().flatten().copied().collect();
     let mut line_of = Vec::new();
@@ -87,14 +95,16 @@ fn check_joined(region: &Region, lines: &[Vec<Point>], j: &JoinedPath) {
     );
     assert_eq!(j.jumps, j.jumps_before.len());
     // Every move is a streamline segment or an admissible connector, and every tree edge is
-    // walked exactly twice.
+    // walked twice, out and back, or once on the single route of its component.
     let mut walked: HashMap<(u32, u32), usize> = HashMap::new();
+    let mut moved = 0.0;
     for i in 1..j.points.len() {
         if j.jumps_before.contains(&i) {
             continue;
         }
         let (a, b) = (j.vertices[i - 1], j.vertices[i]);
         *walked.entry((a.min(b), a.max(b))).or_default() += 1;
+        moved += (j.points[i] - j.points[i - 1]).norm();
         let same_line = line_of[a as usize] == line_of[b as usize] && a.abs_diff(b) == 1;
         assert!(
             same_line || admissible(region, j.points[i - 1], j.points[i]),
@@ -104,14 +114,47 @@ fn check_joined(region: &Region, lines: &[Vec<Point>], j: &JoinedPath) {
         );
     }
     assert_eq!(walked.len(), j.tree.len());
+    let mut once_degree: HashMap<u32, usize> = HashMap::new();
     for e in &j.tree {
-        assert_eq!(walked.get(&(e.a, e.b)), Some(&2), "{e:?}");
+        let w = walked.get(&(e.a, e.b)).copied();
+        if closed {
+            assert_eq!(w, Some(2), "{e:?}");
+        } else {
+            assert!(matches!(w, Some(1 | 2)), "{e:?} walked {w:?}");
+        }
+        if w == Some(1) {
+            *once_degree.entry(e.a).or_default() += 1;
+            *once_degree.entry(e.b).or_default() += 1;
+        }
     }
+    // The edges walked once are simple routes, one per run at most.
+    assert!(once_degree.values().all(|&d| d <= 2));
+    let route_ends = once_degree.values().filter(|&&d| d == 1).count();
+    assert!(route_ends <= 2 * (j.jumps + 1));
+    assert!((j.line_length_mm + j.connector_length_mm - moved).abs() < 1e-6 * (1.0 + moved));
     let line_len: f64 = lines
         .iter()
         .flat_map(|l| l.windows(2).map(|w| (w[1] - w[0]).norm()))
         .sum();
-    assert!((j.line_length_mm - 2.0 * line_len).abs() < 1e-6 * (1.0 + line_len));
+    if closed {
+        assert!((j.line_length_mm - 2.0 * line_len).abs() < 1e-6 * (1.0 + line_len));
+    } else {
+        assert!(j.line_length_mm >= line_len - 1e-6 * (1.0 + line_len));
+        assert!(j.line_length_mm <= 2.0 * line_len + 1e-6 * (1.0 + line_len));
+    }
+    // Connectors: counted, the longest measured, none over the cut.
+    let conn: Vec<f64> = j
+        .tree
+        .iter()
+        .filter(|e| e.kind != JoinEdgeKind::Line)
+        .map(|e| (flat[e.b as usize] - flat[e.a as usize]).norm())
+        .collect();
+    assert_eq!(conn.len(), j.connectors);
+    let longest = conn.iter().copied().fold(0.0, f64::max);
+    assert!((longest - j.longest_connector_mm).abs() < 1e-12);
+    if max_connector_mm > 0.0 {
+        assert!(longest <= max_connector_mm);
+    }
 }
 
 fn alpha(p: Point) -> Option<f64> {
@@ -134,7 +177,17 @@ proptest! {
         prop_assume!(!lines.is_empty());
         let params = JoinParams { entry: Some(pt(0.0, 0.0)), ..JoinParams::default() };
         let j = join_lines(&region, &lines, &alpha, &params).unwrap();
-        check_joined(&region, &lines, &j);
+        check_joined(&region, &lines, &j, false, 0.0);
+        // The paper's closed walk, and a cut at the lines' spacing.
+        let closed = JoinParams { single_route: false, ..params.clone() };
+        let c = join_lines(&region, &lines, &alpha, &closed).unwrap();
+        check_joined(&region, &lines, &c, true, 0.0);
+        prop_assert_eq!(&c.tree, &j.tree);
+        let max = spacing * 1.2;
+        let cut = JoinParams { max_connector_mm: max, ..params.clone() };
+        let k = join_lines(&region, &lines, &alpha, &cut).unwrap();
+        check_joined(&region, &lines, &k, false, max);
+        prop_assert!(k.jumps >= j.jumps);
         // Deterministic, and the same with a triangulation computed beforehand.
         let again = join_lines(&region, &lines, &alpha, &params).unwrap();
         prop_assert_eq!(&again, &j);
@@ -154,11 +207,16 @@ proptest! {
         let region = Region::new(vec![pt(0.0, 0.0), pt(w, 0.0), pt(w, h), pt(0.0, h)]).unwrap();
         let lines = lines_in(&region, spacing, step, wave, 0.0);
         prop_assume!(!lines.is_empty());
+        // With no cut (max connector 0, the default) the layer is one path.
         let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
-        check_joined(&region, &lines, &j);
+        check_joined(&region, &lines, &j, false, 0.0);
         prop_assert_eq!(j.jumps, 0);
         prop_assert_eq!(j.components, 1);
-        prop_assert_eq!(j.points.first(), j.points.last());
+        prop_assert_eq!(j.runs().count(), 1);
+        let closed = JoinParams { single_route: false, ..JoinParams::default() };
+        let c = join_lines(&region, &lines, &alpha, &closed).unwrap();
+        check_joined(&region, &lines, &c, true, 0.0);
+        prop_assert_eq!(c.points.first(), c.points.last());
     }
 }
 
@@ -422,7 +480,7 @@ fn engine_streamlines_join_into_one_layer() {
     assert!(lines.len() > 20, "{} lines", lines.len());
     let r = regularize(&region, &lines, &v, &a, &RegularizeParams::default()).unwrap();
     let j = join_lines(&region, &r.lines, &a, &JoinParams::default()).unwrap();
-    check_joined(&region, &r.lines, &j);
+    check_joined(&region, &r.lines, &j, false, 0.0);
     assert_eq!(
         j.jumps, 0,
         "{} components, {} bridges",

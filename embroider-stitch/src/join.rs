@@ -20,7 +20,8 @@ use crate::error::check_finite;
 pub struct JoinParams {
     /// Where the layer should start: the path starts at the line vertex nearest to this point
     /// (the end of the previous layer, say). `None` starts at the first vertex of the first
-    /// non-empty line. Default: `None`.
+    /// non-empty line, or with [`JoinParams::single_route`] at one end of the longest route
+    /// (the most connector length) through the tree. Default: `None`.
     pub entry: Option<Point>,
     /// Smallest density, in lines per mm, used in the connector cost `w = length / alpha`;
     /// where `alpha` is undefined, zero or lower, this value is used, so every cost stays
@@ -44,8 +45,10 @@ pub struct JoinParams {
     /// the same parallel lines. 0 is the paper's cost. Default: [`ACROSS_WEIGHT`].
     pub across_weight: f64,
     /// Whether the walk ends at the far end of the route holding the most connector length,
-    /// sewing that route once instead of out and back (see [`JoinedPath::points`]). `false`
-    /// is the paper's closed walk. Default: `true`.
+    /// sewing that route once instead of out and back (a tree's edges can be sewn once only
+    /// on the route from the walk's start to its end; issue 13). Without an `entry` the
+    /// walk starts at one end of the tree's longest such route, otherwise at the entry.
+    /// `false` is the paper's closed walk. Default: `true`.
     pub single_route: bool,
     /// Connectors (and bridges) longer than this, in mm, are cut: the path ends there and a
     /// new one starts (a jump in [`JoinedPath::jumps_before`]; the layer ties off and trims
@@ -301,7 +304,13 @@ where
         Some(e) => nearest(&pos, e, |_| true).unwrap_or(0),
         None => 0,
     };
-    let mut path = traverse(&pos, &tree, root, params.single_route);
+    let mut path = traverse(
+        &pos,
+        &tree,
+        root,
+        params.single_route,
+        params.entry.is_none(),
+    );
     for e in &tree {
         if e.kind != JoinEdgeKind::Line {
             let len = (pos[e.b as usize] - pos[e.a as usize]).norm();
@@ -660,7 +669,13 @@ const NEAR_BRIDGE_VISIBLE_PASS: usize = 3;
 /// and the excursions to neighbouring lines happen on the way back. Components the forest
 /// does not connect are reached by a jump, starting at their vertex nearest to the current
 /// position.
-fn traverse(pos: &[Point], tree: &[JoinEdge], root: u32, single_route: bool) -> JoinedPath {
+fn traverse(
+    pos: &[Point],
+    tree: &[JoinEdge],
+    root: u32,
+    single_route: bool,
+    free_start: bool,
+) -> JoinedPath {
     let n = pos.len();
     // Adjacency in CSR form, each vertex's neighbours ordered by (kind, neighbour).
     let mut deg = vec![0u32; n + 1];
@@ -701,18 +716,21 @@ fn traverse(pos: &[Point], tree: &[JoinEdge], root: u32, single_route: bool) -> 
         if !out.points.is_empty() {
             out.jumps_before.push(out.points.len());
         }
-        if single_route {
+        let r = if single_route {
             mark_route(
                 pos,
                 &adj,
                 &deg,
                 r,
+                free_start,
                 &mut parent,
                 &mut weight,
                 &mut order,
                 &mut route_next,
-            );
-        }
+            )
+        } else {
+            r
+        };
         visited[r as usize] = true;
         out.points.push(pos[r as usize]);
         out.vertices.push(r);
@@ -766,11 +784,10 @@ fn traverse(pos: &[Point], tree: &[JoinEdge], root: u32, single_route: bool) -> 
     out
 }
 
-/// Marks in `route_next` the route from `root` to the vertex of its tree whose path from
-/// `root` holds the most connector length (ties: the most line length, then the smaller
-/// index). `parent`, `weight` and `order` are scratch space for the whole forest.
-#[allow(clippy::too_many_arguments)]
-fn mark_route(
+/// The vertex of `root`'s tree whose path from `root` holds the most connector length (ties:
+/// the most line length, then the first found), leaving in `parent` that tree's paths to
+/// `root` and in `order` its vertices. `parent` is `u32::MAX` off the trees searched.
+fn farthest(
     pos: &[Point],
     adj: &[(JoinEdgeKind, u32)],
     deg: &[u32],
@@ -778,8 +795,7 @@ fn mark_route(
     parent: &mut [u32],
     weight: &mut [f64],
     order: &mut Vec<u32>,
-    route_next: &mut [u32],
-) {
+) -> u32 {
     // Connector length counts fully, line length a little: of two routes with the same
     // connectors the longer one saves more thread.
     const LINE_WEIGHT: f64 = 1e-3;
@@ -792,8 +808,7 @@ fn mark_route(
         let v = order[k];
         k += 1;
         for &(kind, w) in &adj[deg[v as usize] as usize..deg[v as usize + 1] as usize] {
-            if w == parent[v as usize] || (w == root && v == root) || parent[w as usize] != u32::MAX
-            {
+            if parent[w as usize] != u32::MAX {
                 continue;
             }
             let len = (pos[w as usize] - pos[v as usize]).norm();
@@ -812,12 +827,41 @@ fn mark_route(
             end = v;
         }
     }
+    end
+}
+
+/// Marks in `route_next` the route through `root`'s tree that the walk sews once, and
+/// returns where the walk starts: from `root` to its [`farthest`] vertex, or, with
+/// `free_start`, between the two ends of the tree's longest route (two sweeps, exact on a
+/// tree: the far end of the far end). `parent`, `weight` and `order` are scratch space.
+#[allow(clippy::too_many_arguments)]
+fn mark_route(
+    pos: &[Point],
+    adj: &[(JoinEdgeKind, u32)],
+    deg: &[u32],
+    root: u32,
+    free_start: bool,
+    parent: &mut [u32],
+    weight: &mut [f64],
+    order: &mut Vec<u32>,
+    route_next: &mut [u32],
+) -> u32 {
+    let mut start = root;
+    let mut end = farthest(pos, adj, deg, start, parent, weight, order);
+    if free_start {
+        for &v in order.iter() {
+            parent[v as usize] = u32::MAX;
+        }
+        start = end;
+        end = farthest(pos, adj, deg, start, parent, weight, order);
+    }
     let mut v = end;
-    while v != root {
+    while v != start {
         let p = parent[v as usize];
         route_next[p as usize] = v;
         v = p;
     }
+    start
 }
 
 impl JoinedPath {

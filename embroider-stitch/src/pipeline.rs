@@ -660,8 +660,11 @@ fn foreground_work(
             grid.spec.origin = transform.to_mm(grid.spec.origin);
             grid.spec.spacing *= transform.mm_per_px;
             let density = RasterDensity::from_tone(grid, b).map_err(|e| format!("density: {e}"))?;
-            let entry = p.background.needles.last().and_then(|r| r.last()).copied();
-            let fg = layer(&r.region, &p.field, &density, entry, params, "foreground")
+            // The foreground follows a colour change, so its start is free: no entry, the
+            // walk starts at one end of its longest route, sewn once (feather region-2
+            // `sdir_off` 4.4 % -> 3.6 % against starting at the background's end,
+            // docs/stitching.md).
+            let fg = layer(&r.region, &p.field, &density, None, params, "foreground")
                 .map_err(|e| format!("foreground layer: {e}"))?;
             Some(fg)
         }

@@ -236,7 +236,12 @@ where
     // Candidate connectors with the paper's cost w = |e| / alpha(midpoint).
     let mut rejected = 0;
     let mut candidates: Vec<(f64, u32, u32)> = Vec::with_capacity(tri.cross_edges.len());
-    let tangent = tangents(lines);
+    // The tangents only matter with a weight on the angle (not by default).
+    let tangent = if params.across_weight > 0.0 {
+        tangents(lines)
+    } else {
+        Vec::new()
+    };
     for &(a, b) in &tri.cross_edges {
         let (a, b) = (a.min(b), a.max(b));
         if line_of[a as usize] == line_of[b as usize] {
@@ -254,7 +259,7 @@ where
             .unwrap_or(0.0)
             .max(params.min_density);
         let len = (pb - pa).norm();
-        let across = if len > 0.0 {
+        let across = if len > 0.0 && !tangent.is_empty() {
             let d = (pb - pa) / len;
             let (ta, tb) = (tangent[a as usize], tangent[b as usize]);
             let (sa, sb) = (d.x * ta.y - d.y * ta.x, d.x * tb.y - d.y * tb.x);

@@ -7,7 +7,7 @@ use embroider_color::{BUILTIN_CATALOGUES, Catalogue};
 use embroider_fields::{DesignOptions, LabelmeDocument};
 use embroider_stitch::{
     Design, Format, PipelineOutput, PipelineParams, PreviewParams, Progress, StitchHistogram,
-    convert, demo_document, encode_png, render_compare, render_svg, write_png,
+    convert, demo_document, encode_png, render_compare, render_svg_with_connectors, write_png,
 };
 use serde_json::json;
 
@@ -263,7 +263,12 @@ fn write_all(
             p,
             Box::new(move || {
                 let mut bytes = Vec::new();
-                render_svg(design, &PreviewParams::default(), &mut bytes)?;
+                render_svg_with_connectors(
+                    design,
+                    &out.connectors,
+                    &PreviewParams::default(),
+                    &mut bytes,
+                )?;
                 Ok(bytes)
             }),
         ));

@@ -153,6 +153,92 @@ fn convert_to_every_format_and_inspect() {
     assert_eq!(v["regions"].as_array().unwrap().len(), 2);
 }
 
+/// The report's connector fields, `--max-connector-mm` (0: every layer one path, no trim
+/// inside it; a small cut: trims) and the SVG's connectors group (issue 13).
+#[test]
+fn connectors_are_reported_cut_and_drawn() {
+    let (dir, design) = demo("connectors");
+    let layers = |v: &Value| -> Vec<Value> {
+        v["regions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|r| r["layers"].as_array().unwrap().clone())
+            .collect()
+    };
+    let svg = dir.join("a.svg");
+    let out = run(&[
+        "convert",
+        s(&design),
+        "--size-mm",
+        "30",
+        "-o",
+        s(&dir.join("a.dst")),
+        "--svg",
+        s(&svg),
+        "--max-connector-mm",
+        "0",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mut drawn = 0;
+    for l in layers(&v) {
+        assert_eq!(l["trims"], 0, "{l}");
+        assert_eq!(l["jumps"], 0, "{l}");
+        let n = l["connectors"].as_u64().unwrap();
+        assert_eq!(
+            n + 1,
+            l["lines"].as_u64().unwrap(),
+            "a tree over the lines: {l}"
+        );
+        let share = l["connector_share"].as_f64().unwrap();
+        assert!((0.0..1.0).contains(&share), "{l}");
+        assert!(l["longest_connector_mm"].as_f64().unwrap() > 0.0, "{l}");
+        drawn += n;
+    }
+    let text = String::from_utf8(std::fs::read(&svg).unwrap()).unwrap();
+    let group = text
+        .split("<g id=\"connectors\"")
+        .nth(1)
+        .expect("a connectors group");
+    let group = &group[..group.find("</g>").unwrap()];
+    assert_eq!(group.matches("<line").count() as u64, drawn);
+    // A cut shorter than the lines' spacing: trims inside layers.
+    let out = run(&[
+        "convert",
+        s(&design),
+        "--size-mm",
+        "30",
+        "-o",
+        s(&dir.join("b.dst")),
+        "--max-connector-mm",
+        "0.3",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cut: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let trims: u64 = layers(&cut)
+        .iter()
+        .map(|l| l["trims"].as_u64().unwrap())
+        .sum();
+    assert!(trims > 0);
+    for l in layers(&cut) {
+        assert!(l["longest_connector_mm"].as_f64().unwrap() <= 0.3, "{l}");
+    }
+    assert!(
+        cut["counts"]["trims"].as_u64().unwrap() >= v["counts"]["trims"].as_u64().unwrap() + trims
+    );
+}
+
 #[test]
 fn preview_compare_puts_the_image_beside_the_preview() {
     let (dir, design) = demo("compare");

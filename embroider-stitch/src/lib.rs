@@ -63,5 +63,5 @@ pub use pipeline::{
 pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
 pub use preview::{
     MAX_PREVIEW_PIXELS, PreviewParams, encode_png, render_compare, render_png, render_svg,
-    write_png,
+    render_svg_with_connectors, write_png,
 };

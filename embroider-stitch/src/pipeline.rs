@@ -324,12 +324,18 @@ pub struct PipelineOutput {
     pub design: Design,
     /// The quality report.
     pub report: Report,
+    /// Every layer's connectors (the hops between neighbouring lines, section 3.5), as
+    /// segments in the design's coordinates (centred like it), in sewing order: for
+    /// [`crate::render_svg_with_connectors`].
+    pub connectors: Vec<[Point; 2]>,
 }
 
 /// One layer of one region, before threads are chosen.
 struct LayerWork {
     /// The needle points of each continuous run, in sewing order.
     needles: Vec<Vec<Point>>,
+    /// The connectors of the joined path, as segments.
+    connectors: Vec<[Point; 2]>,
     report: LayerReport,
 }
 
@@ -481,6 +487,7 @@ pub fn convert(
         |s| s.to_string_lossy().into_owned(),
     );
     let mut out = Design::new(name, Vec::new());
+    let mut connectors: Vec<[Point; 2]> = Vec::new();
     for &(r, fg, thread) in layers {
         let layer = if fg {
             work[r].foreground.as_ref()
@@ -488,6 +495,7 @@ pub fn convert(
             Some(&work[r].background)
         };
         let Some(layer) = layer else { continue };
+        connectors.extend_from_slice(&layer.connectors);
         for run in &layer.needles {
             add_layer(
                 &mut out,
@@ -498,7 +506,14 @@ pub fn convert(
         }
     }
     out.end();
+    let before = out.stitches.first().map(|s| s.pos());
     let out = out.centered();
+    if let (Some(a), Some(b)) = (before, out.stitches.first().map(|s| s.pos())) {
+        let shift = b - a;
+        for c in &mut connectors {
+            *c = [c[0] + shift, c[1] + shift];
+        }
+    }
     progress(Progress::Finished);
     let assemble_ms = ms(t);
 
@@ -522,6 +537,7 @@ pub fn convert(
     Ok(PipelineOutput {
         design: out,
         report,
+        connectors,
     })
 }
 
@@ -727,6 +743,7 @@ where
     if lines.is_empty() {
         return Ok(LayerWork {
             needles: Vec::new(),
+            connectors: Vec::new(),
             report,
         });
     }
@@ -791,8 +808,16 @@ where
         .map(|w| (w[1] - w[0]).norm())
         .sum();
     report.direction_error_deg = direction_error_runs(&runs, dir);
+    let flat: Vec<Point> = solved.lines.iter().flatten().copied().collect();
+    let connectors = joined
+        .tree
+        .iter()
+        .filter(|e| e.kind != crate::JoinEdgeKind::Line)
+        .map(|e| [flat[e.a as usize], flat[e.b as usize]])
+        .collect();
     Ok(LayerWork {
         needles: runs,
+        connectors,
         report,
     })
 }

@@ -10,6 +10,7 @@ use std::io::Write;
 use embroider_core::{BBox, Point, pt, require_positive};
 use image::{ImageEncoder, RgbImage};
 
+use crate::error::check_finite;
 use crate::{Command, Design, Error, placeholder_thread};
 
 /// Largest PNG preview, in pixels (about 150 MB of RGB).
@@ -151,8 +152,24 @@ fn hex(rgb: [u8; 3]) -> String {
 /// width, in stitching order. Numbers are written with 3 decimals, so the output is
 /// byte-for-byte deterministic. Jumps (outside the design's stitch bounds too) are clipped
 /// to the view.
-pub fn render_svg(design: &Design, params: &PreviewParams, mut w: impl Write) -> Result<(), Error> {
+pub fn render_svg(design: &Design, params: &PreviewParams, w: impl Write) -> Result<(), Error> {
+    render_svg_with_connectors(design, &[], params, w)
+}
+
+/// [`render_svg`], with `connectors` (segments in the design's coordinates, such as
+/// [`crate::PipelineOutput::connectors`]) drawn over the stitches in their own group,
+/// `<g id="connectors">`, a thin magenta line each, so a viewer can show or hide them
+/// (issue 13). No group without connectors.
+pub fn render_svg_with_connectors(
+    design: &Design,
+    connectors: &[[Point; 2]],
+    params: &PreviewParams,
+    mut w: impl Write,
+) -> Result<(), Error> {
     params.validate()?;
+    for (i, c) in connectors.iter().enumerate() {
+        check_finite(i, c)?;
+    }
     let vb = view_box(design, params);
     let (x0, y0, vw, vh) = (vb.min.x, vb.min.y, vb.width(), vb.height());
     let mut s = String::new();
@@ -189,6 +206,19 @@ pub fn render_svg(design: &Design, params: &PreviewParams, mut w: impl Write) ->
         ));
         for st in all.iter().filter(|st| st.jump) {
             let (a, b) = (st.points[0], st.points[1]);
+            s.push_str(&format!(
+                "<line x1=\"{:.3}\" y1=\"{:.3}\" x2=\"{:.3}\" y2=\"{:.3}\"/>\n",
+                a.x, a.y, b.x, b.y
+            ));
+        }
+        s.push_str("</g>\n");
+    }
+    if !connectors.is_empty() {
+        s.push_str(&format!(
+            "<g id=\"connectors\" fill=\"none\" stroke=\"#ff00ff\" stroke-linecap=\"round\" stroke-width=\"{:.3}\">\n",
+            params.thread_width_mm / 3.0
+        ));
+        for [a, b] in connectors {
             s.push_str(&format!(
                 "<line x1=\"{:.3}\" y1=\"{:.3}\" x2=\"{:.3}\" y2=\"{:.3}\"/>\n",
                 a.x, a.y, b.x, b.y

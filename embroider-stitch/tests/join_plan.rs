@@ -8,7 +8,7 @@ use embroider_core::{Point, Region, pt, triangulate_lines};
 use embroider_stitch::{
     Command, Design, Format, JoinEdgeKind, JoinParams, JoinedPath, LayerParams, PlanParams,
     PreviewParams, add_layer, admissible, join_lines, join_lines_with, plan_stitches, render_png,
-    render_svg, write_png,
+    render_svg, render_svg_with_connectors, write_png,
 };
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
@@ -432,6 +432,22 @@ fn svg_preview_is_well_formed() {
     let mut again = Vec::new();
     render_svg(&d, &PreviewParams::default(), &mut again).unwrap();
     assert_eq!(again, out);
+    assert!(!svg.contains("id=\"connectors\""));
+    // Connectors in a group of their own, after the stitches.
+    let mut with = Vec::new();
+    let conn = [[pt(1.0, 1.0), pt(1.0, 2.0)], [pt(2.0, 1.0), pt(2.5, 2.0)]];
+    render_svg_with_connectors(&d, &conn, &PreviewParams::default(), &mut with).unwrap();
+    let with = String::from_utf8(with).unwrap();
+    let group = with
+        .split("<g id=\"connectors\"")
+        .nth(1)
+        .expect("a connectors group");
+    let group = &group[..group.find("</g>").unwrap()];
+    assert_eq!(group.matches("<line").count(), 2);
+    assert!(group.contains("x1=\"2.000\" y1=\"1.000\" x2=\"2.500\" y2=\"2.000\""));
+    assert_eq!(with.matches("<g ").count(), with.matches("</g>").count());
+    let nan = [[pt(f64::NAN, 1.0), pt(1.0, 2.0)]];
+    assert!(render_svg_with_connectors(&d, &nan, &PreviewParams::default(), Vec::new()).is_err());
 }
 
 #[test]

@@ -14,6 +14,7 @@ use embroider_core::{
 
 use crate::Error;
 use crate::error::check_finite;
+use embroider_core::pt;
 
 /// Parameters of [`join_lines`].
 #[derive(Debug, Clone, PartialEq)]
@@ -50,11 +51,28 @@ pub struct JoinParams {
     /// walk starts at one end of the tree's longest such route, otherwise at the entry.
     /// `false` is the paper's closed walk. Default: `true`.
     pub single_route: bool,
+    /// How much more a connector across the lines costs than one along them (issue 13):
+    /// the triangulation's cross edges cost `across_factor |e| / alpha(m)`, the connectors
+    /// from a line's end forward along it (see `along_cone_deg`), which the triangulation
+    /// rarely offers, `|e| / alpha(m)`. 1 is the paper's cost with no extra candidates.
+    /// Default: [`ACROSS_FACTOR`].
+    pub across_factor: f64,
+    /// Largest angle, in degrees, between a connector from a line's end and the line's last
+    /// segment for it to count as along the line. Default: 25 degrees (the scorer's
+    /// off-direction threshold is 30; measured in `docs/stitching.md`).
+    pub along_cone_deg: f64,
+    /// Longest connector along a line, in mm. Default: 4 mm (as far as the sparsest
+    /// foreground's lines are apart; 6 mm measured the same).
+    pub along_reach_mm: f64,
     /// Connectors (and bridges) longer than this, in mm, are cut: the path ends there and a
     /// new one starts (a jump in [`JoinedPath::jumps_before`]; the layer ties off and trims
     /// there). 0 never cuts. Default: 0 (measured in `docs/stitching.md`).
     pub max_connector_mm: f64,
 }
+
+/// The default [`JoinParams::across_factor`]: 5, measured on the feather and the eagle
+/// (`docs/stitching.md`; 3 and 10 do worse).
+pub const ACROSS_FACTOR: f64 = 5.0;
 
 /// The default [`JoinParams::across_weight`], measured on the feather and the eagle
 /// (`docs/stitching.md`).
@@ -69,6 +87,9 @@ impl Default for JoinParams {
             max_bridge_candidates: 1_000_000,
             across_weight: ACROSS_WEIGHT,
             single_route: true,
+            across_factor: ACROSS_FACTOR,
+            along_cone_deg: 25.0,
+            along_reach_mm: 4.0,
             max_connector_mm: 0.0,
         }
     }
@@ -82,6 +103,9 @@ impl JoinParams {
         require_positive("max_bridge_candidates", self.max_bridge_candidates as f64)?;
         require_range("across_weight", self.across_weight, 0.0, 1000.0)?;
         require_range("max_connector_mm", self.max_connector_mm, 0.0, 1e6)?;
+        require_range("across_factor", self.across_factor, 1.0, 1000.0)?;
+        require_range("along_cone_deg", self.along_cone_deg, 1.0, 89.0)?;
+        require_range("along_reach_mm", self.along_reach_mm, 0.01, 1000.0)?;
         if let Some(e) = self.entry
             && !(e.x.is_finite() && e.y.is_finite())
         {
@@ -269,6 +293,20 @@ where
         };
         candidates.push((len * (1.0 + params.across_weight * across) / alpha, a, b));
     }
+    if params.across_factor > 1.0 {
+        for c in candidates.iter_mut() {
+            c.0 *= params.across_factor;
+        }
+        along_candidates(
+            region,
+            lines,
+            &pos,
+            &line_of,
+            density,
+            params,
+            &mut candidates,
+        );
+    }
     // Costs are finite and non-negative, so their bit patterns sort like the values.
     candidates.sort_unstable_by_key(|&(c, a, b)| (c.to_bits(), a, b));
 
@@ -329,6 +367,107 @@ where
     path.rejected_connectors = rejected;
     Ok(path)
 }
+
+/// Connectors along the lines (issue 13), candidates the triangulation does not offer: from
+/// each end of each line, forward within [`JoinParams::along_cone_deg`] of the line's last
+/// segment and [`JoinParams::along_reach_mm`], to the nearest vertex of each of the
+/// [`ALONG_LINES`] nearest other lines there, when admissible; cost `|e| / alpha(m)` (the
+/// triangulation's cross edges cost [`JoinParams::across_factor`] times as much).
+fn along_candidates<A: DensityField + ?Sized>(
+    region: &Region,
+    lines: &[Vec<Point>],
+    pos: &[Point],
+    line_of: &[u32],
+    density: &A,
+    params: &JoinParams,
+    out: &mut Vec<(f64, u32, u32)>,
+) {
+    let reach = params.along_reach_mm;
+    let cos_max = params.along_cone_deg.to_radians().cos();
+    let mut lo = pos[0];
+    let mut hi = pos[0];
+    for p in pos {
+        lo = pt(lo.x.min(p.x), lo.y.min(p.y));
+        hi = pt(hi.x.max(p.x), hi.y.max(p.y));
+    }
+    let cell = reach;
+    let nx = (((hi.x - lo.x) / cell) as usize + 1).min(4096);
+    let ny = (((hi.y - lo.y) / cell) as usize + 1).min(4096);
+    let cell_of = |p: Point| {
+        (
+            (((p.x - lo.x) / cell) as usize).min(nx - 1),
+            (((p.y - lo.y) / cell) as usize).min(ny - 1),
+        )
+    };
+    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
+    for (v, &p) in pos.iter().enumerate() {
+        let (cx, cy) = cell_of(p);
+        buckets[cy * nx + cx].push(v as u32);
+    }
+    let mut start = 0usize;
+    let mut best: Vec<(f64, u32)> = Vec::new();
+    for line in lines {
+        let m = line.len();
+        if m >= 2 {
+            for (u, dir) in [
+                (start, line[0] - line[1]),
+                (start + m - 1, line[m - 1] - line[m - 2]),
+            ] {
+                let dn = dir.norm();
+                if dn == 0.0 {
+                    continue;
+                }
+                let t = dir / dn;
+                let p = pos[u];
+                let (cx, cy) = cell_of(p);
+                best.clear();
+                for y in cy.saturating_sub(1)..(cy + 2).min(ny) {
+                    for x in cx.saturating_sub(1)..(cx + 2).min(nx) {
+                        for &v in &buckets[y * nx + x] {
+                            if line_of[v as usize] == line_of[u] {
+                                continue;
+                            }
+                            let d = pos[v as usize] - p;
+                            let len = d.norm();
+                            if len == 0.0 || len > reach || d.dot(&t) < cos_max * len {
+                                continue;
+                            }
+                            best.push((len, v));
+                        }
+                    }
+                }
+                best.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let mut lines_seen: Vec<u32> = Vec::new();
+                for &(len, v) in &best {
+                    let l = line_of[v as usize];
+                    if lines_seen.contains(&l) {
+                        continue;
+                    }
+                    lines_seen.push(l);
+                    if lines_seen.len() > ALONG_LINES {
+                        break;
+                    }
+                    if !admissible(region, p, pos[v as usize]) {
+                        continue;
+                    }
+                    let mid = p + (pos[v as usize] - p) * 0.5;
+                    let alpha = density
+                        .density(mid)
+                        .filter(|d| d.is_finite())
+                        .unwrap_or(0.0)
+                        .max(params.min_density);
+                    let (a, b) = ((u as u32).min(v), (u as u32).max(v));
+                    out.push((len / alpha, a, b));
+                }
+            }
+        }
+        start += m;
+    }
+}
+
+/// Other lines [`along_candidates`] tries from a line's end (the nearest first); our
+/// choice: 3 gives the same figures as 1 or more on the feather (`docs/stitching.md`).
+const ALONG_LINES: usize = 3;
 
 /// The unit tangent of every line vertex (flat, line by line): the direction of the chord
 /// between its neighbours on the line (its one neighbour at an end); zero on a line of one
@@ -1047,6 +1186,47 @@ mod tests {
             assert!(edges.contains(&(w[0].min(w[1]), w[0].max(w[1]))), "{w:?}");
         }
         assert_ne!(j.points.first(), j.points.last());
+    }
+
+    #[test]
+    fn a_line_ending_between_two_joins_along_them() {
+        // Two long lines 2 mm apart and a short one between them that ends half-way: its
+        // end joins a long line with a shallow connector forward along it, not with the
+        // perpendicular rung the paper's cost picks.
+        let region = square(20.0);
+        let lines = vec![
+            (0..=36)
+                .map(|i| pt(1.0 + 0.5 * i as f64, 4.0))
+                .collect::<Vec<_>>(),
+            (0..=36).map(|i| pt(1.0 + 0.5 * i as f64, 6.0)).collect(),
+            (0..=16).map(|i| pt(1.0 + 0.5 * i as f64, 5.0)).collect(),
+        ];
+        let alpha = |_: Point| Some(1.0);
+        let paper = JoinParams {
+            across_factor: 1.0,
+            ..JoinParams::default()
+        };
+        let p = join_lines(&region, &lines, &alpha, &paper).unwrap();
+        let a = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        assert_eq!((p.connectors, a.connectors), (2, 2));
+        // The paper's tree has only rungs (90 degrees); ours has a connector within 25
+        // degrees of the lines.
+        let flat: Vec<Point> = lines.iter().flatten().copied().collect();
+        let angles = |j: &JoinedPath| -> Vec<f64> {
+            j.tree
+                .iter()
+                .filter(|e| e.kind == JoinEdgeKind::Connector)
+                .map(|e| {
+                    let d = flat[e.b as usize] - flat[e.a as usize];
+                    (d.y.abs() / d.norm()).asin().to_degrees()
+                })
+                .collect()
+        };
+        assert!(angles(&p).iter().all(|&t| t > 60.0), "{:?}", angles(&p));
+        assert!(angles(&a).iter().any(|&t| t <= 25.0), "{:?}", angles(&a));
+        for w in a.points.windows(2) {
+            assert!(admissible(&region, w[0], w[1]));
+        }
     }
 
     #[test]

@@ -47,8 +47,8 @@ pub use formats::{
     write_dst, write_exp, write_jef, write_pes,
 };
 pub use join::{
-    ACROSS_WEIGHT, JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, admissible, join_lines,
-    join_lines_with,
+    ACROSS_FACTOR, ACROSS_WEIGHT, JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, admissible,
+    join_lines, join_lines_with,
 };
 pub use metrics::{
     CountsReport, HISTOGRAM_BIN_MM, HISTOGRAM_BINS, LONG_STITCH_MM, LayerReport, LayerTimings,

@@ -397,7 +397,7 @@ fn a_joined_layer_becomes_a_valid_design() {
     d.validate().unwrap();
     let c = d.counts();
     assert_eq!(c.color_changes, 1);
-    assert!(c.stitches > 500);
+    assert!(c.stitches > 400, "{c:?}");
     let lengths = d.stitch_lengths().unwrap();
     assert!(lengths.min >= 0.3 - 1e-9, "{lengths:?}");
     assert!(lengths.max <= 3.0 + 1e-9, "{lengths:?}");

@@ -390,20 +390,34 @@ fn along_candidates<A: DensityField + ?Sized>(
         lo = pt(lo.x.min(p.x), lo.y.min(p.y));
         hi = pt(hi.x.max(p.x), hi.y.max(p.y));
     }
-    let cell = reach;
+    // Cells a quarter of the reach wide; each end scans only the cells under its cone's box.
+    let cell = reach / 4.0;
     let nx = (((hi.x - lo.x) / cell) as usize + 1).min(4096);
     let ny = (((hi.y - lo.y) / cell) as usize + 1).min(4096);
     let cell_of = |p: Point| {
         (
-            (((p.x - lo.x) / cell) as usize).min(nx - 1),
-            (((p.y - lo.y) / cell) as usize).min(ny - 1),
+            (((p.x - lo.x) / cell).max(0.0) as usize).min(nx - 1),
+            (((p.y - lo.y) / cell).max(0.0) as usize).min(ny - 1),
         )
     };
-    let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
+    // Vertices bucketed by cell (counting sort).
+    let mut first = vec![0u32; nx * ny + 1];
+    for &p in pos {
+        let (cx, cy) = cell_of(p);
+        first[cy * nx + cx + 1] += 1;
+    }
+    for c in 0..nx * ny {
+        first[c + 1] += first[c];
+    }
+    let mut fill = first.clone();
+    let mut ids = vec![0u32; pos.len()];
     for (v, &p) in pos.iter().enumerate() {
         let (cx, cy) = cell_of(p);
-        buckets[cy * nx + cx].push(v as u32);
+        let c = cy * nx + cx;
+        ids[fill[c] as usize] = v as u32;
+        fill[c] += 1;
     }
+    let (sin_c, cos_c) = params.along_cone_deg.to_radians().sin_cos();
     let mut start = 0usize;
     let mut best: Vec<(f64, u32)> = Vec::new();
     for line in lines {
@@ -419,17 +433,40 @@ fn along_candidates<A: DensityField + ?Sized>(
                 }
                 let t = dir / dn;
                 let p = pos[u];
-                let (cx, cy) = cell_of(p);
+                // The cone's box: its apex, the ends of its two sides and of its axis, and
+                // the arc's bulge beyond them (at most reach (1 - cos c)); the whole square
+                // for wide cones.
+                let (blo, bhi) = if params.along_cone_deg <= 45.0 {
+                    let r = |sgn: f64| {
+                        p + embroider_core::Vector::new(
+                            t.x * cos_c - sgn * t.y * sin_c,
+                            sgn * t.x * sin_c + t.y * cos_c,
+                        ) * reach
+                    };
+                    let pts = [p, r(1.0), r(-1.0), p + t * reach];
+                    let pad = reach * (1.0 - cos_c);
+                    let (mut l, mut h) = (p, p);
+                    for q in pts {
+                        l = pt(l.x.min(q.x), l.y.min(q.y));
+                        h = pt(h.x.max(q.x), h.y.max(q.y));
+                    }
+                    (pt(l.x - pad, l.y - pad), pt(h.x + pad, h.y + pad))
+                } else {
+                    (pt(p.x - reach, p.y - reach), pt(p.x + reach, p.y + reach))
+                };
+                let ((x0, y0), (x1, y1)) = (cell_of(blo), cell_of(bhi));
                 best.clear();
-                for y in cy.saturating_sub(1)..(cy + 2).min(ny) {
-                    for x in cx.saturating_sub(1)..(cx + 2).min(nx) {
-                        for &v in &buckets[y * nx + x] {
-                            if line_of[v as usize] == line_of[u] {
+                for y in y0..=y1 {
+                    for x in x0..=x1 {
+                        let c = y * nx + x;
+                        for &v in &ids[first[c] as usize..first[c + 1] as usize] {
+                            let d = pos[v as usize] - p;
+                            let along = d.dot(&t);
+                            if along <= 0.0 || line_of[v as usize] == line_of[u] {
                                 continue;
                             }
-                            let d = pos[v as usize] - p;
                             let len = d.norm();
-                            if len == 0.0 || len > reach || d.dot(&t) < cos_max * len {
+                            if len > reach || along < cos_max * len {
                                 continue;
                             }
                             best.push((len, v));

@@ -8,18 +8,21 @@
 //! every tree edge is sewn twice, out and back, as the paper says.
 
 use embroider_core::{
-    DensityField, LineTriangulation, Point, Region, require_positive, triangulate_lines,
+    DensityField, LineTriangulation, Point, Region, require_positive, require_range,
+    triangulate_lines,
 };
 
 use crate::Error;
 use crate::error::check_finite;
+use embroider_core::pt;
 
 /// Parameters of [`join_lines`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct JoinParams {
     /// Where the layer should start: the path starts at the line vertex nearest to this point
     /// (the end of the previous layer, say). `None` starts at the first vertex of the first
-    /// non-empty line. Default: `None`.
+    /// non-empty line, or with [`JoinParams::single_route`] at one end of the longest route
+    /// (the most connector length) through the tree. Default: `None`.
     pub entry: Option<Point>,
     /// Smallest density, in lines per mm, used in the connector cost `w = length / alpha`;
     /// where `alpha` is undefined, zero or lower, this value is used, so every cost stays
@@ -34,7 +37,46 @@ pub struct JoinParams {
     /// its triangulation always connects). Larger components are subsampled evenly.
     /// Default: 1,000,000.
     pub max_bridge_candidates: usize,
+    /// Weight `k` of a connector's angle to the lines it joins in its cost
+    /// `w = |e| (1 + k sin^2 theta) / alpha(m)`, `theta` the angle between the connector and
+    /// the lines' tangents at its two ends (mean of the two `sin^2`). A hop along the lines
+    /// (the end of one line to the start of the next, or a shallow one into a neighbour)
+    /// hides among the stitches; one across them is what shows (issue 13). With `k > 3` a
+    /// shallow hop of about `asin(1 / sqrt(k))` costs less than the perpendicular one between
+    /// the same parallel lines. 0 is the paper's cost. Default: [`ACROSS_WEIGHT`].
+    pub across_weight: f64,
+    /// Whether the walk ends at the far end of the route holding the most connector length,
+    /// sewing that route once instead of out and back (a tree's edges can be sewn once only
+    /// on the route from the walk's start to its end; issue 13). Without an `entry` the
+    /// walk starts at one end of the tree's longest such route, otherwise at the entry.
+    /// `false` is the paper's closed walk. Default: `true`.
+    pub single_route: bool,
+    /// How much more a connector across the lines costs than one along them (issue 13):
+    /// the triangulation's cross edges cost `across_factor |e| / alpha(m)`, the connectors
+    /// from a line's end forward along it (see `along_cone_deg`), which the triangulation
+    /// rarely offers, `|e| / alpha(m)`. 1 is the paper's cost with no extra candidates.
+    /// Default: [`ACROSS_FACTOR`].
+    pub across_factor: f64,
+    /// Largest angle, in degrees, between a connector from a line's end and the line's last
+    /// segment for it to count as along the line. Default: 25 degrees (the scorer's
+    /// off-direction threshold is 30; measured in `docs/stitching.md`).
+    pub along_cone_deg: f64,
+    /// Longest connector along a line, in mm. Default: 4 mm (as far as the sparsest
+    /// foreground's lines are apart; 6 mm measured the same).
+    pub along_reach_mm: f64,
+    /// Connectors (and bridges) longer than this, in mm, are cut: the path ends there and a
+    /// new one starts (a jump in [`JoinedPath::jumps_before`]; the layer ties off and trims
+    /// there). 0 never cuts. Default: 0 (measured in `docs/stitching.md`).
+    pub max_connector_mm: f64,
 }
+
+/// The default [`JoinParams::across_factor`]: 5, measured on the feather and the eagle
+/// (`docs/stitching.md`; 3 and 10 do worse).
+pub const ACROSS_FACTOR: f64 = 5.0;
+
+/// The default [`JoinParams::across_weight`], measured on the feather and the eagle
+/// (`docs/stitching.md`).
+pub const ACROSS_WEIGHT: f64 = 0.0;
 
 impl Default for JoinParams {
     fn default() -> JoinParams {
@@ -43,6 +85,12 @@ impl Default for JoinParams {
             min_density: 0.05,
             merge_tolerance_mm: 1e-6,
             max_bridge_candidates: 1_000_000,
+            across_weight: ACROSS_WEIGHT,
+            single_route: true,
+            across_factor: ACROSS_FACTOR,
+            along_cone_deg: 25.0,
+            along_reach_mm: 4.0,
+            max_connector_mm: 0.0,
         }
     }
 }
@@ -53,6 +101,11 @@ impl JoinParams {
         require_positive("min_density", self.min_density)?;
         require_positive("merge_tolerance_mm", self.merge_tolerance_mm)?;
         require_positive("max_bridge_candidates", self.max_bridge_candidates as f64)?;
+        require_range("across_weight", self.across_weight, 0.0, 1000.0)?;
+        require_range("max_connector_mm", self.max_connector_mm, 0.0, 1e6)?;
+        require_range("across_factor", self.across_factor, 1.0, 1000.0)?;
+        require_range("along_cone_deg", self.along_cone_deg, 1.0, 89.0)?;
+        require_range("along_reach_mm", self.along_reach_mm, 0.01, 1000.0)?;
         if let Some(e) = self.entry
             && !(e.x.is_finite() && e.y.is_finite())
         {
@@ -100,14 +153,21 @@ pub struct JoinedPath {
     pub vertices: Vec<u32>,
     /// Indices `i` into `points` where `points[i - 1] -> points[i]` is a jump rather than a
     /// move along the path: only where a component could not be reached by any connector
-    /// inside the region. Empty for a connected layer.
+    /// inside the region, or where [`JoinParams::max_connector_mm`] cut a connector. Empty
+    /// for a connected layer.
     pub jumps_before: Vec<usize>,
     /// The spanning forest: every streamline segment, then the chosen connectors and bridges.
     pub tree: Vec<JoinEdge>,
-    /// Thread laid along connectors and bridges, in mm: each is walked twice, so this is
-    /// twice their total length. This is the stitching that runs against the direction field.
+    /// Thread laid along connectors and bridges, in mm: each is walked twice, out and back,
+    /// except those on the single route (see [`JoinParams::single_route`]), walked once. This
+    /// is the stitching that runs against the direction field.
     pub connector_length_mm: f64,
-    /// Thread laid along streamline segments, in mm (twice the lines' total length).
+    /// Connectors and bridges in the spanning forest (after any cut).
+    pub connectors: usize,
+    /// The longest of them, in mm (0 without any).
+    pub longest_connector_mm: f64,
+    /// Thread laid along streamline segments, in mm (twice the lines' total length, less the
+    /// single route's lines).
     pub line_length_mm: f64,
     /// Connected components of the graph of streamline segments and admissible cross edges
     /// (1 for a well-formed layer).
@@ -200,6 +260,12 @@ where
     // Candidate connectors with the paper's cost w = |e| / alpha(midpoint).
     let mut rejected = 0;
     let mut candidates: Vec<(f64, u32, u32)> = Vec::with_capacity(tri.cross_edges.len());
+    // The tangents only matter with a weight on the angle (not by default).
+    let tangent = if params.across_weight > 0.0 {
+        tangents(lines)
+    } else {
+        Vec::new()
+    };
     for &(a, b) in &tri.cross_edges {
         let (a, b) = (a.min(b), a.max(b));
         if line_of[a as usize] == line_of[b as usize] {
@@ -216,7 +282,30 @@ where
             .filter(|d| d.is_finite())
             .unwrap_or(0.0)
             .max(params.min_density);
-        candidates.push(((pb - pa).norm() / alpha, a, b));
+        let len = (pb - pa).norm();
+        let across = if len > 0.0 && !tangent.is_empty() {
+            let d = (pb - pa) / len;
+            let (ta, tb) = (tangent[a as usize], tangent[b as usize]);
+            let (sa, sb) = (d.x * ta.y - d.y * ta.x, d.x * tb.y - d.y * tb.x);
+            0.5 * (sa * sa + sb * sb)
+        } else {
+            0.0
+        };
+        candidates.push((len * (1.0 + params.across_weight * across) / alpha, a, b));
+    }
+    if params.across_factor > 1.0 {
+        for c in candidates.iter_mut() {
+            c.0 *= params.across_factor;
+        }
+        along_candidates(
+            region,
+            lines,
+            &pos,
+            &line_of,
+            density,
+            params,
+            &mut candidates,
+        );
     }
     // Costs are finite and non-negative, so their bit patterns sort like the values.
     candidates.sort_unstable_by_key(|&(c, a, b)| (c.to_bits(), a, b));
@@ -248,16 +337,189 @@ where
     let components = uf.sets;
     let bridges = bridge_components(region, &pos, &mut uf, &mut tree, params);
 
+    if params.max_connector_mm > 0.0 {
+        tree.retain(|e| {
+            e.kind == JoinEdgeKind::Line
+                || (pos[e.b as usize] - pos[e.a as usize]).norm() <= params.max_connector_mm
+        });
+    }
     let root = match params.entry {
         Some(e) => nearest(&pos, e, |_| true).unwrap_or(0),
         None => 0,
     };
-    let mut path = traverse(&pos, &tree, root);
+    let mut path = traverse(
+        &pos,
+        &tree,
+        root,
+        params.single_route,
+        params.entry.is_none(),
+    );
+    for e in &tree {
+        if e.kind != JoinEdgeKind::Line {
+            let len = (pos[e.b as usize] - pos[e.a as usize]).norm();
+            path.connectors += 1;
+            path.longest_connector_mm = path.longest_connector_mm.max(len);
+        }
+    }
     path.tree = tree;
     path.components = components;
     path.bridges = bridges;
     path.rejected_connectors = rejected;
     Ok(path)
+}
+
+/// Connectors along the lines (issue 13), candidates the triangulation does not offer: from
+/// each end of each line, forward within [`JoinParams::along_cone_deg`] of the line's last
+/// segment and [`JoinParams::along_reach_mm`], to the nearest vertex of each of the
+/// [`ALONG_LINES`] nearest other lines there, when admissible; cost `|e| / alpha(m)` (the
+/// triangulation's cross edges cost [`JoinParams::across_factor`] times as much).
+fn along_candidates<A: DensityField + ?Sized>(
+    region: &Region,
+    lines: &[Vec<Point>],
+    pos: &[Point],
+    line_of: &[u32],
+    density: &A,
+    params: &JoinParams,
+    out: &mut Vec<(f64, u32, u32)>,
+) {
+    let reach = params.along_reach_mm;
+    let cos_max = params.along_cone_deg.to_radians().cos();
+    let mut lo = pos[0];
+    let mut hi = pos[0];
+    for p in pos {
+        lo = pt(lo.x.min(p.x), lo.y.min(p.y));
+        hi = pt(hi.x.max(p.x), hi.y.max(p.y));
+    }
+    // Cells a quarter of the reach wide; each end scans only the cells under its cone's box.
+    let cell = reach / 4.0;
+    let nx = (((hi.x - lo.x) / cell) as usize + 1).min(4096);
+    let ny = (((hi.y - lo.y) / cell) as usize + 1).min(4096);
+    let cell_of = |p: Point| {
+        (
+            (((p.x - lo.x) / cell).max(0.0) as usize).min(nx - 1),
+            (((p.y - lo.y) / cell).max(0.0) as usize).min(ny - 1),
+        )
+    };
+    // Vertices bucketed by cell (counting sort).
+    let mut first = vec![0u32; nx * ny + 1];
+    for &p in pos {
+        let (cx, cy) = cell_of(p);
+        first[cy * nx + cx + 1] += 1;
+    }
+    for c in 0..nx * ny {
+        first[c + 1] += first[c];
+    }
+    let mut fill = first.clone();
+    let mut ids = vec![0u32; pos.len()];
+    for (v, &p) in pos.iter().enumerate() {
+        let (cx, cy) = cell_of(p);
+        let c = cy * nx + cx;
+        ids[fill[c] as usize] = v as u32;
+        fill[c] += 1;
+    }
+    let (sin_c, cos_c) = params.along_cone_deg.to_radians().sin_cos();
+    let mut start = 0usize;
+    let mut best: Vec<(f64, u32)> = Vec::new();
+    for line in lines {
+        let m = line.len();
+        if m >= 2 {
+            for (u, dir) in [
+                (start, line[0] - line[1]),
+                (start + m - 1, line[m - 1] - line[m - 2]),
+            ] {
+                let dn = dir.norm();
+                if dn == 0.0 {
+                    continue;
+                }
+                let t = dir / dn;
+                let p = pos[u];
+                // The cone's box: its apex, the ends of its two sides and of its axis, and
+                // the arc's bulge beyond them (at most reach (1 - cos c)); the whole square
+                // for wide cones.
+                let (blo, bhi) = if params.along_cone_deg <= 45.0 {
+                    let r = |sgn: f64| {
+                        p + embroider_core::Vector::new(
+                            t.x * cos_c - sgn * t.y * sin_c,
+                            sgn * t.x * sin_c + t.y * cos_c,
+                        ) * reach
+                    };
+                    let pts = [p, r(1.0), r(-1.0), p + t * reach];
+                    let pad = reach * (1.0 - cos_c);
+                    let (mut l, mut h) = (p, p);
+                    for q in pts {
+                        l = pt(l.x.min(q.x), l.y.min(q.y));
+                        h = pt(h.x.max(q.x), h.y.max(q.y));
+                    }
+                    (pt(l.x - pad, l.y - pad), pt(h.x + pad, h.y + pad))
+                } else {
+                    (pt(p.x - reach, p.y - reach), pt(p.x + reach, p.y + reach))
+                };
+                let ((x0, y0), (x1, y1)) = (cell_of(blo), cell_of(bhi));
+                best.clear();
+                for y in y0..=y1 {
+                    for x in x0..=x1 {
+                        let c = y * nx + x;
+                        for &v in &ids[first[c] as usize..first[c + 1] as usize] {
+                            let d = pos[v as usize] - p;
+                            let along = d.dot(&t);
+                            if along <= 0.0 || line_of[v as usize] == line_of[u] {
+                                continue;
+                            }
+                            let len = d.norm();
+                            if len > reach || along < cos_max * len {
+                                continue;
+                            }
+                            best.push((len, v));
+                        }
+                    }
+                }
+                best.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let mut lines_seen: Vec<u32> = Vec::new();
+                for &(len, v) in &best {
+                    let l = line_of[v as usize];
+                    if lines_seen.contains(&l) {
+                        continue;
+                    }
+                    lines_seen.push(l);
+                    if lines_seen.len() > ALONG_LINES {
+                        break;
+                    }
+                    if !admissible(region, p, pos[v as usize]) {
+                        continue;
+                    }
+                    let mid = p + (pos[v as usize] - p) * 0.5;
+                    let alpha = density
+                        .density(mid)
+                        .filter(|d| d.is_finite())
+                        .unwrap_or(0.0)
+                        .max(params.min_density);
+                    let (a, b) = ((u as u32).min(v), (u as u32).max(v));
+                    out.push((len / alpha, a, b));
+                }
+            }
+        }
+        start += m;
+    }
+}
+
+/// Other lines [`along_candidates`] tries from a line's end (the nearest first); our
+/// choice: 3 gives the same figures as 1 or more on the feather (`docs/stitching.md`).
+const ALONG_LINES: usize = 3;
+
+/// The unit tangent of every line vertex (flat, line by line): the direction of the chord
+/// between its neighbours on the line (its one neighbour at an end); zero on a line of one
+/// point or repeated points.
+fn tangents(lines: &[Vec<Point>]) -> Vec<embroider_core::Vector> {
+    let mut out = Vec::with_capacity(lines.iter().map(Vec::len).sum());
+    for line in lines {
+        for i in 0..line.len() {
+            let (p, q) = (line[i.saturating_sub(1)], line[(i + 1).min(line.len() - 1)]);
+            let d = q - p;
+            let n = d.norm();
+            out.push(if n > 0.0 { d / n } else { d * 0.0 });
+        }
+    }
+    out
 }
 
 fn check_finite_lines(lines: &[Vec<Point>]) -> Result<(), Error> {
@@ -579,12 +841,22 @@ const NEAR_BRIDGE_PASSES: usize = 6;
 /// admissible partner rather than the nearest few.
 const NEAR_BRIDGE_VISIBLE_PASS: usize = 3;
 
-/// Depth-first walk of the spanning forest from `root`: every tree edge is traversed out and
-/// back (paper section 3.5). At each vertex the next vertex of the same line comes first, so
-/// the outward pass sews each line in one run and the excursions to neighbouring lines
-/// happen on the way back. Components the forest does not connect are reached by a jump,
-/// starting at their vertex nearest to the current position.
-fn traverse(pos: &[Point], tree: &[JoinEdge], root: u32) -> JoinedPath {
+/// Depth-first walk of the spanning forest from `root`. Every tree edge is traversed out
+/// and back (paper section 3.5) except those on the route from the root to the walk's end,
+/// which are sewn once: the end is the vertex whose route from the root holds the most
+/// connector length (issue 13: a connector sewn once shows half as much), and at each vertex
+/// of that route the excursions come first and the step along the route last. Elsewhere the
+/// next vertex of the same line comes first, so the outward pass sews each line in one run
+/// and the excursions to neighbouring lines happen on the way back. Components the forest
+/// does not connect are reached by a jump, starting at their vertex nearest to the current
+/// position.
+fn traverse(
+    pos: &[Point],
+    tree: &[JoinEdge],
+    root: u32,
+    single_route: bool,
+    free_start: bool,
+) -> JoinedPath {
     let n = pos.len();
     // Adjacency in CSR form, each vertex's neighbours ordered by (kind, neighbour).
     let mut deg = vec![0u32; n + 1];
@@ -613,37 +885,76 @@ fn traverse(pos: &[Point], tree: &[JoinEdge], root: u32) -> JoinedPath {
         ..JoinedPath::default()
     };
     let mut visited = vec![false; n];
+    // The step along the route to the walk's end, per vertex (u32::MAX off the route).
+    let mut route_next = vec![u32::MAX; n];
+    let mut parent = vec![u32::MAX; n];
+    let mut weight = vec![0.0f64; n];
+    let mut order: Vec<u32> = Vec::new();
     let mut next_root = Some(root);
-    // (vertex, next adjacency slot, kind of the edge that led here)
-    let mut stack: Vec<(u32, u32, JoinEdgeKind)> = Vec::new();
+    // (vertex, next adjacency slot, kind of the edge that led here, route step taken)
+    let mut stack: Vec<(u32, u32, JoinEdgeKind, bool)> = Vec::new();
     while let Some(r) = next_root {
         if !out.points.is_empty() {
             out.jumps_before.push(out.points.len());
         }
+        let r = if single_route {
+            mark_route(
+                pos,
+                &adj,
+                &deg,
+                r,
+                free_start,
+                &mut parent,
+                &mut weight,
+                &mut order,
+                &mut route_next,
+            )
+        } else {
+            r
+        };
         visited[r as usize] = true;
         out.points.push(pos[r as usize]);
         out.vertices.push(r);
-        stack.push((r, deg[r as usize], JoinEdgeKind::Line));
+        stack.push((r, deg[r as usize], JoinEdgeKind::Line, false));
         while let Some(top) = stack.last_mut() {
             let v = top.0;
             if top.1 < deg[v as usize + 1] {
                 let (kind, w) = adj[top.1 as usize];
                 top.1 += 1;
-                if visited[w as usize] {
+                if visited[w as usize] || w == route_next[v as usize] {
                     continue;
                 }
                 visited[w as usize] = true;
                 out.add_length(kind, (pos[w as usize] - pos[v as usize]).norm());
                 out.points.push(pos[w as usize]);
                 out.vertices.push(w);
-                stack.push((w, deg[w as usize], kind));
+                stack.push((w, deg[w as usize], kind, false));
+            } else if !top.3 && route_next[v as usize] != u32::MAX {
+                // The excursions are done: step along the route, never to come back.
+                top.3 = true;
+                let w = route_next[v as usize];
+                let kind = adj[deg[v as usize] as usize..deg[v as usize + 1] as usize]
+                    .iter()
+                    .find(|&&(_, x)| x == w)
+                    .map_or(JoinEdgeKind::Line, |&(k, _)| k);
+                visited[w as usize] = true;
+                out.add_length(kind, (pos[w as usize] - pos[v as usize]).norm());
+                out.points.push(pos[w as usize]);
+                out.vertices.push(w);
+                stack.push((w, deg[w as usize], kind, false));
             } else {
                 let kind = top.2;
                 stack.pop();
-                if let Some(&(p, _, _)) = stack.last() {
+                if let Some(&(p, _, _, on_route)) = stack.last()
+                    && !on_route
+                {
                     out.add_length(kind, (pos[p as usize] - pos[v as usize]).norm());
                     out.points.push(pos[p as usize]);
                     out.vertices.push(p);
+                } else if !stack.is_empty() {
+                    // Reached along the route: the rest of the route is sewn, the walk
+                    // ends here.
+                    stack.clear();
                 }
             }
         }
@@ -652,6 +963,86 @@ fn traverse(pos: &[Point], tree: &[JoinEdge], root: u32) -> JoinedPath {
     }
     out.jumps = out.jumps_before.len();
     out
+}
+
+/// The vertex of `root`'s tree whose path from `root` holds the most connector length (ties:
+/// the most line length, then the first found), leaving in `parent` that tree's paths to
+/// `root` and in `order` its vertices. `parent` is `u32::MAX` off the trees searched.
+fn farthest(
+    pos: &[Point],
+    adj: &[(JoinEdgeKind, u32)],
+    deg: &[u32],
+    root: u32,
+    parent: &mut [u32],
+    weight: &mut [f64],
+    order: &mut Vec<u32>,
+) -> u32 {
+    // Connector length counts fully, line length a little: of two routes with the same
+    // connectors the longer one saves more thread.
+    const LINE_WEIGHT: f64 = 1e-3;
+    order.clear();
+    order.push(root);
+    parent[root as usize] = root;
+    weight[root as usize] = 0.0;
+    let mut k = 0;
+    while k < order.len() {
+        let v = order[k];
+        k += 1;
+        for &(kind, w) in &adj[deg[v as usize] as usize..deg[v as usize + 1] as usize] {
+            if parent[w as usize] != u32::MAX {
+                continue;
+            }
+            let len = (pos[w as usize] - pos[v as usize]).norm();
+            let step = match kind {
+                JoinEdgeKind::Line => LINE_WEIGHT * len,
+                JoinEdgeKind::Connector | JoinEdgeKind::Bridge => len,
+            };
+            parent[w as usize] = v;
+            weight[w as usize] = weight[v as usize] + step;
+            order.push(w);
+        }
+    }
+    let mut end = root;
+    for &v in order.iter() {
+        if weight[v as usize] > weight[end as usize] {
+            end = v;
+        }
+    }
+    end
+}
+
+/// Marks in `route_next` the route through `root`'s tree that the walk sews once, and
+/// returns where the walk starts: from `root` to its [`farthest`] vertex, or, with
+/// `free_start`, between the two ends of the tree's longest route (two sweeps, exact on a
+/// tree: the far end of the far end). `parent`, `weight` and `order` are scratch space.
+#[allow(clippy::too_many_arguments)]
+fn mark_route(
+    pos: &[Point],
+    adj: &[(JoinEdgeKind, u32)],
+    deg: &[u32],
+    root: u32,
+    free_start: bool,
+    parent: &mut [u32],
+    weight: &mut [f64],
+    order: &mut Vec<u32>,
+    route_next: &mut [u32],
+) -> u32 {
+    let mut start = root;
+    let mut end = farthest(pos, adj, deg, start, parent, weight, order);
+    if free_start {
+        for &v in order.iter() {
+            parent[v as usize] = u32::MAX;
+        }
+        start = end;
+        end = farthest(pos, adj, deg, start, parent, weight, order);
+    }
+    let mut v = end;
+    while v != start {
+        let p = parent[v as usize];
+        route_next[p as usize] = v;
+        v = p;
+    }
+    start
 }
 
 impl JoinedPath {
@@ -722,9 +1113,15 @@ mod tests {
             .map(|k| (0..6).map(|i| pt(1.0 + i as f64, 1.0 + k as f64)).collect())
             .collect();
         let alpha = |_: Point| Some(1.0);
-        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        let closed = JoinParams {
+            single_route: false,
+            ..JoinParams::default()
+        };
+        let j = join_lines(&region, &lines, &alpha, &closed).unwrap();
         assert_eq!(j.components, 1);
         assert_eq!(j.jumps, 0);
+        assert_eq!(j.connectors, 3);
+        assert!((j.longest_connector_mm - 1.0).abs() < 1e-9);
         // 4 lines x 5 segments + 3 connectors; every edge walked twice.
         assert_eq!(j.tree.len(), 23);
         assert_eq!(j.points.len(), 2 * 23 + 1);
@@ -786,12 +1183,109 @@ mod tests {
             vec![pt(8.0, 8.0), pt(8.0, 9.0)],
         ];
         let alpha = |_: Point| Some(2.0);
-        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        let closed = JoinParams {
+            single_route: false,
+            ..JoinParams::default()
+        };
+        let j = join_lines(&region, &lines, &alpha, &closed).unwrap();
         assert_eq!(j.components, 2);
         assert_eq!(j.bridges, 0);
         assert_eq!(j.jumps, 1);
         assert_eq!(j.runs().count(), 2);
         assert_eq!(j.points.len(), 6);
+        // Each component's own route is sewn once.
+        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        assert_eq!(j.jumps, 1);
+        assert_eq!(j.points.len(), 4);
+    }
+
+    #[test]
+    fn the_single_route_sews_its_connectors_once() {
+        // Parallel lines joined end to end: the tree is a path, every connector is on the
+        // route from the start to the far end, and each is sewn once.
+        let region = square(10.0);
+        let lines: Vec<Vec<Point>> = (0..4)
+            .map(|k| (0..6).map(|i| pt(1.0 + i as f64, 1.0 + k as f64)).collect())
+            .collect();
+        let alpha = |_: Point| Some(1.0);
+        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        assert_eq!(j.connectors, 3);
+        assert!((j.connector_length_mm - 3.0).abs() < 1e-9, "{j:?}");
+        // Every vertex is visited, every step of the path is a tree edge.
+        let mut seen = [false; 24];
+        for &v in &j.vertices {
+            seen[v as usize] = true;
+        }
+        assert!(seen.iter().all(|&s| s));
+        let edges: std::collections::HashSet<(u32, u32)> =
+            j.tree.iter().map(|e| (e.a, e.b)).collect();
+        for w in j.vertices.windows(2) {
+            assert!(edges.contains(&(w[0].min(w[1]), w[0].max(w[1]))), "{w:?}");
+        }
+        assert_ne!(j.points.first(), j.points.last());
+    }
+
+    #[test]
+    fn a_line_ending_between_two_joins_along_them() {
+        // Two long lines 2 mm apart and a short one between them that ends half-way: its
+        // end joins a long line with a shallow connector forward along it, not with the
+        // perpendicular rung the paper's cost picks.
+        let region = square(20.0);
+        let lines = vec![
+            (0..=36)
+                .map(|i| pt(1.0 + 0.5 * i as f64, 4.0))
+                .collect::<Vec<_>>(),
+            (0..=36).map(|i| pt(1.0 + 0.5 * i as f64, 6.0)).collect(),
+            (0..=16).map(|i| pt(1.0 + 0.5 * i as f64, 5.0)).collect(),
+        ];
+        let alpha = |_: Point| Some(1.0);
+        let paper = JoinParams {
+            across_factor: 1.0,
+            ..JoinParams::default()
+        };
+        let p = join_lines(&region, &lines, &alpha, &paper).unwrap();
+        let a = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        assert_eq!((p.connectors, a.connectors), (2, 2));
+        // The paper's tree has only rungs (90 degrees); ours has a connector within 25
+        // degrees of the lines.
+        let flat: Vec<Point> = lines.iter().flatten().copied().collect();
+        let angles = |j: &JoinedPath| -> Vec<f64> {
+            j.tree
+                .iter()
+                .filter(|e| e.kind == JoinEdgeKind::Connector)
+                .map(|e| {
+                    let d = flat[e.b as usize] - flat[e.a as usize];
+                    (d.y.abs() / d.norm()).asin().to_degrees()
+                })
+                .collect()
+        };
+        assert!(angles(&p).iter().all(|&t| t > 60.0), "{:?}", angles(&p));
+        assert!(angles(&a).iter().any(|&t| t <= 25.0), "{:?}", angles(&a));
+        for w in a.points.windows(2) {
+            assert!(admissible(&region, w[0], w[1]));
+        }
+    }
+
+    #[test]
+    fn long_connectors_are_cut() {
+        // Two groups of lines 4 mm apart: with the cut at 2 mm they become two runs.
+        let region = square(20.0);
+        let lines: Vec<Vec<Point>> = [1.0, 2.0, 6.0, 7.0]
+            .iter()
+            .map(|&y| (0..6).map(|i| pt(1.0 + i as f64, y)).collect())
+            .collect();
+        let alpha = |_: Point| Some(1.0);
+        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        assert_eq!((j.jumps, j.connectors), (0, 3));
+        assert!((j.longest_connector_mm - 4.0).abs() < 1e-9);
+        let cut = JoinParams {
+            max_connector_mm: 2.0,
+            ..JoinParams::default()
+        };
+        let j = join_lines(&region, &lines, &alpha, &cut).unwrap();
+        assert_eq!((j.jumps, j.connectors), (1, 2));
+        assert_eq!(j.runs().count(), 2);
+        assert!((j.longest_connector_mm - 1.0).abs() < 1e-9);
     }
 
     #[test]

@@ -96,12 +96,8 @@ fn run_convert(a: &ConvertArgs) -> anyhow::Result<()> {
     check_input(&a.design, MAX_DESIGN_BYTES, "a design")?;
     let doc = LabelmeDocument::from_path(&a.design)?;
     // The file `imagePath` names is protected even when `imageData` is embedded (and so is
-    // the image read): it is still the user's picture.
-    let image = match doc.image_source() {
-        Ok(embroider_fields::ImageSource::File(image)) => Some(image),
-        _ => doc.image_file().filter(|p| p.is_file()),
-    };
-    if let Some(image) = image {
+    // the image read): it is still the user's picture. Found without decoding anything.
+    if let Some(image) = doc.existing_image_file() {
         inputs.push(Role::new("the design's image", image));
         refuse_conflicts(&inputs, &outputs)?;
     }

@@ -391,7 +391,9 @@ impl LabelmeDocument {
         })
     }
 
-    fn existing_image_file(&self) -> Option<PathBuf> {
+    /// The file `imagePath` names, when it exists (a path written on Windows, with `\`
+    /// separators, is also tried with `/`), whether or not `imageData` is embedded too.
+    pub fn existing_image_file(&self) -> Option<PathBuf> {
         let file = self.image_file()?;
         if file.is_file() {
             return Some(file);

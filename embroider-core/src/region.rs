@@ -323,9 +323,11 @@ impl Region {
     }
 
     /// Whether both points lie in one cell of the edge grid that no edge touches: then the
-    /// segment between them neither meets the outline nor changes side.
+    /// segment between them neither meets the outline nor changes side, and the answer is
+    /// whether that cell is inside. `None` when they do not (ask [`Region::contains`] and
+    /// [`Region::first_crossing`]). A constant-time answer for most short segments.
     #[inline]
-    fn same_clear_cell(&self, a: Point, b: Point) -> Option<bool> {
+    pub fn same_clear_cell(&self, a: Point, b: Point) -> Option<bool> {
         match (self.grid.cell_of(a), self.grid.cell_of(b)) {
             (Some(ca), Some(cb)) if ca == cb && self.grid.cell_edges(ca).is_empty() => {
                 Some(self.grid.status[ca])

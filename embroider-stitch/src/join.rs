@@ -384,6 +384,7 @@ fn along_candidates<A: DensityField + ?Sized>(
 ) {
     let reach = params.along_reach_mm;
     let cos_max = params.along_cone_deg.to_radians().cos();
+    let (reach2, cos2_max) = (reach * reach, cos_max * cos_max);
     let mut lo = pos[0];
     let mut hi = pos[0];
     for p in pos {
@@ -465,11 +466,12 @@ fn along_candidates<A: DensityField + ?Sized>(
                             if along <= 0.0 || line_of[v as usize] == line_of[u] {
                                 continue;
                             }
-                            let len = d.norm();
-                            if len > reach || along < cos_max * len {
+                            // Squared comparisons (along > 0): the root only for those kept.
+                            let len2 = d.norm_squared();
+                            if len2 > reach2 || along * along < cos2_max * len2 {
                                 continue;
                             }
-                            best.push((len, v));
+                            best.push((len2.sqrt(), v));
                         }
                     }
                 }
@@ -565,14 +567,32 @@ fn check_triangulation(lines: &[Vec<Point>], tri: &LineTriangulation) -> Result<
     Ok(())
 }
 
+/// Connectors up to this length (mm) skip [`admissible`]'s point tests: typical connectors
+/// are under a millimetre, and for them the exact crossing test is as cheap as the tests.
+const SHORT_CONNECTOR_MM: f64 = 2.0;
+
 /// Whether the straight connector `a`-`b` stays in the region. An endpoint on the outline
 /// is fine (streamlines end there); touching or crossing the outline anywhere else is not,
 /// so a connector never runs outside the region or along its outline.
 pub fn admissible(region: &Region, a: Point, b: Point) -> bool {
+    // Most connectors are short: both ends in one cell no edge touches decides at once.
+    if let Some(inside) = region.same_clear_cell(a, b) {
+        return inside;
+    }
     let d = b - a;
     let len = d.norm();
     if len == 0.0 {
         return region.contains(a);
+    }
+    // Leave out 1 micrometre at each end, where a line vertex may lie on the outline.
+    let t = (1e-3 / len).min(0.25);
+    if len <= SHORT_CONNECTOR_MM {
+        // Short: the exact crossing test is cheap (few cells), and without a crossing the
+        // midpoint decides the side of the whole connector.
+        return region.contains(a + d * 0.5)
+            && region
+                .first_crossing(a + d * t, a + d * (1.0 - t))
+                .is_none();
     }
     // Every interior point of an admissible connector is inside: a few point tests reject
     // most connectors across a gap of the outline before the exact crossing test.
@@ -582,8 +602,6 @@ pub fn admissible(region: &Region, a: Point, b: Point) -> bool {
     {
         return false;
     }
-    // Leave out 1 micrometre at each end, where a line vertex may lie on the outline.
-    let t = (1e-3 / len).min(0.25);
     region
         .first_crossing(a + d * t, a + d * (1.0 - t))
         .is_none()

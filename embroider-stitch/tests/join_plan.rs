@@ -107,7 +107,7 @@ fn check_joined(
         moved += (j.points[i] - j.points[i - 1]).norm();
         let same_line = line_of[a as usize] == line_of[b as usize] && a.abs_diff(b) == 1;
         assert!(
-            same_line || admissible(region, j.points[i - 1], j.points[i]),
+            same_line || sampled_inside(region, j.points[i - 1], j.points[i]),
             "move {i} {:?} -> {:?} leaves the region",
             j.points[i - 1],
             j.points[i]
@@ -157,6 +157,15 @@ fn check_joined(
     }
 }
 
+/// Whether 255 points evenly inside `a`-`b` lie in the region and its ends within the
+/// micrometre [`admissible`] leaves to vertices on the outline: a check of connectors
+/// independent of its shortcuts.
+fn sampled_inside(region: &Region, a: Point, b: Point) -> bool {
+    region.signed_distance(a) <= 1e-3
+        && region.signed_distance(b) <= 1e-3
+        && (1..256).all(|k| region.contains(a + (b - a) * (k as f64 / 256.0)))
+}
+
 fn alpha(p: Point) -> Option<f64> {
     Some(1.5 + 0.05 * p.x)
 }
@@ -194,6 +203,25 @@ proptest! {
         let tri = triangulate_lines(&lines, params.merge_tolerance_mm).unwrap();
         let with = join_lines_with(&region, &lines, &tri, &alpha, &params).unwrap();
         prop_assert_eq!(&with, &j);
+    }
+
+    /// `admissible` is sound: a connector it accepts, short (its fast paths) or long, has
+    /// every sampled point inside, even in concave stars.
+    #[test]
+    fn admissible_connectors_are_inside(
+        radii in prop::collection::vec(6.0f64..18.0, 5..12),
+        ends in prop::collection::vec((2.0f64..38.0, 2.0f64..38.0, -3.0f64..3.0, -3.0f64..3.0), 64),
+    ) {
+        let region = star(&radii);
+        let mut accepted = 0;
+        for (x, y, dx, dy) in ends {
+            let (a, b) = (pt(x, y), pt(x + dx, y + dy));
+            if admissible(&region, a, b) {
+                accepted += 1;
+                prop_assert!(sampled_inside(&region, a, b), "{a:?} -> {b:?}");
+            }
+        }
+        prop_assert!(accepted > 0);
     }
 
     #[test]

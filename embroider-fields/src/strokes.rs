@@ -51,8 +51,12 @@ pub struct StrokeFieldParams {
     /// Weight of a stroke sample against the smoothness energy, per sample. Default: 1,000
     /// (strokes are reproduced to a fraction of a degree unless they contradict each other).
     pub stroke_weight: f64,
-    /// Weight of the harmonic (membrane) term added to the biharmonic energy; it damps the
-    /// overshoot of the pure biharmonic between strokes. Default: 0.01.
+    /// Weight of the harmonic (membrane) term added to the biharmonic energy. The two balance
+    /// at a wavelength of about `2 pi / sqrt(w)` grid nodes: beyond it the field is harmonic
+    /// (no overshoot between strokes, each component stays between the strokes' values),
+    /// below it biharmonic (smooth across stroke ends, no cusps). Default: 1 (about 6
+    /// nodes; measured in docs/algorithm.md: 0.01 let the field overshoot past the strokes
+    /// where two of them meet at an angle).
     pub membrane_weight: f64,
     /// Interpolated vectors shorter than this (strokes pulling in opposite directions) leave
     /// the direction undefined there. Default: 0.05 (stroke samples have length 1).
@@ -65,7 +69,7 @@ impl Default for StrokeFieldParams {
             spacing_mm: None,
             target_nodes: 6_000,
             stroke_weight: 1_000.0,
-            membrane_weight: 0.01,
+            membrane_weight: 1.0,
             min_magnitude: 0.05,
         }
     }
@@ -112,8 +116,8 @@ pub struct StrokeFieldReport {
 ///
 /// Method (see docs/algorithm.md, "Direction field from strokes"): the two components of
 /// the stroke directions are interpolated independently on a regular grid restricted to the
-/// cells that meet the region, by minimising the discrete biharmonic energy `|L u|^2` (plus
-/// a small membrane term) with the strokes as soft constraints, then normalised. The grid
+/// cells that meet the region, by minimising the discrete biharmonic energy `|L u|^2` plus
+/// a membrane term, with the strokes as soft constraints, then normalised. The grid
 /// graph only links nodes through cells that meet the region, so a stroke in one lobe does
 /// not steer another lobe across a gap. Lookups are bilinear.
 #[derive(Debug, Clone)]
@@ -360,6 +364,32 @@ mod tests {
         }
         assert!(f.report().max_stroke_error_deg < 0.1);
         assert!(f.direction(pt(60.0, 0.0)).is_none());
+    }
+
+    /// Two strokes turning by 45 degrees (the top of the eagle's beak): the field turns
+    /// between them and does not run on turning past the last one, as the biharmonic alone
+    /// extrapolates (measured: 0.01 degrees past them; 4.8 with the old membrane weight
+    /// 0.01).
+    #[test]
+    fn the_field_does_not_turn_past_its_strokes() {
+        let r = rect(40.0, 30.0);
+        let s = [
+            Stroke::new(pt(4.0, 10.0), pt(14.0, 10.0)),
+            Stroke::new(pt(18.0, 12.0), pt(25.0, 19.0)),
+        ];
+        let f = StrokeField::build(&r, &s, &StrokeFieldParams::default()).unwrap();
+        let mut worst: f64 = 0.0;
+        for j in 0..=30 {
+            for i in 0..=40 {
+                let v = f.direction(pt(i as f64, j as f64)).unwrap();
+                let deg = v.y.atan2(v.x).to_degrees();
+                worst = worst.max(-deg).max(deg - 45.0);
+            }
+        }
+        assert!(
+            worst < 1.0,
+            "the field turns {worst} degrees past its strokes"
+        );
     }
 
     #[test]

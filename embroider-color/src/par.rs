@@ -1,38 +1,37 @@
-//! Deterministic parallelism over the rows of a region's box.
+//! Deterministic parallelism over the rows of a region's box, on rayon.
 //!
 //! Work is cut into blocks of rows whose bounds depend only on the data and the block size
 //! the caller picks, and results come back in row order, so a floating-point reduction
 //! over the blocks (summed in that order) gives the same bits whatever the number of
 //! threads. Callers that merge exactly (integer counts, minima) may pick the block size
-//! from the number of threads.
+//! from the number of threads. The blocks run on the caller's rayon pool (the global one,
+//! sized by `RAYON_NUM_THREADS`, or the pool a caller `install`s): nested inside the
+//! pipeline's per-region tasks they share its workers instead of spawning more.
 
+use rayon::prelude::*;
 use std::ops::Range;
-use std::sync::Mutex;
 
-/// Boxes with fewer pixels run on one thread: spawning would cost more than it saves.
+/// Boxes with fewer pixels run on one thread: splitting would cost more than it saves.
 const MIN_PARALLEL_PIXELS: usize = 1 << 16;
 
 /// Rows per block for floating-point reductions (fixed, so that the partial sums do not
 /// depend on the number of threads).
 pub(crate) const BLOCK_ROWS: usize = 16;
 
-/// The number of threads for a box of `pixels` pixels: one per core, or one for a small
-/// box.
+/// The number of threads for a box of `pixels` pixels: the current rayon pool's, or one
+/// for a small box.
 pub(crate) fn threads_for(pixels: usize) -> usize {
     if pixels < MIN_PARALLEL_PIXELS {
         return 1;
     }
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+    rayon::current_num_threads()
 }
 
 /// Runs `f` on the row ranges `0..block`, `block..2 block`, ... of `0..h`, each with its
 /// rows of `data` (`row_len` entries per row, `data.len() == h * row_len`), and returns
-/// the results in row order.
-///
-/// The calling thread and up to `threads - 1` helpers take the blocks one at a time from
-/// a shared queue, so a helper that the scheduler starts late (the machine may be busy)
-/// delays nothing: the calling thread goes on with the remaining blocks. Which thread
-/// runs a block does not change its result.
+/// the results in row order: on the calling thread when `threads` is 1, else as rayon
+/// tasks (idle workers steal blocks, so a busy machine delays nothing). Which thread runs
+/// a block does not change its result.
 pub(crate) fn map_blocks_mut<E, T, F>(
     data: &mut [E],
     row_len: usize,
@@ -48,38 +47,20 @@ where
 {
     let block = block.max(1);
     let row_len = row_len.max(1);
-    let blocks = h.div_ceil(block);
-    let queue = Mutex::new(data.chunks_mut(block * row_len).enumerate());
-    let work = || -> Vec<(usize, T)> {
-        let mut done = Vec::new();
-        loop {
-            // A panic in `f` is a bug of this crate; the queue itself stays consistent.
-            let next = queue.lock().unwrap_or_else(|e| e.into_inner()).next();
-            let Some((k, rows)) = next else {
-                return done;
-            };
-            let a = k * block;
-            done.push((k, f(a..(a + block).min(h), rows)));
-        }
-    };
-    let mut slots: Vec<Option<T>> = (0..blocks).map(|_| None).collect();
-    std::thread::scope(|s| {
-        let helpers: Vec<_> = (1..threads.clamp(1, blocks.max(1)))
-            .map(|_| s.spawn(work))
+    let range = |k: usize| k * block..((k + 1) * block).min(h);
+    let chunk = block * row_len;
+    if threads <= 1 || h <= block {
+        return data
+            .chunks_mut(chunk)
+            .enumerate()
+            .map(|(k, rows)| f(range(k), rows))
             .collect();
-        let mut parts = vec![work()];
-        for helper in helpers {
-            match helper.join() {
-                Ok(part) => parts.push(part),
-                Err(e) => std::panic::resume_unwind(e),
-            }
-        }
-        for (k, t) in parts.into_iter().flatten() {
-            slots[k] = Some(t);
-        }
-    });
-    // Every block was taken from the queue exactly once.
-    slots.into_iter().flatten().collect()
+    }
+    // `collect` on an indexed parallel iterator keeps the blocks' order.
+    data.par_chunks_mut(chunk)
+        .enumerate()
+        .map(|(k, rows)| f(range(k), rows))
+        .collect()
 }
 
 /// [`map_blocks_mut`] without data.
@@ -118,5 +99,17 @@ mod tests {
             );
         }
         assert!(map_blocks(0, 5, 2, |r| r.len()).is_empty());
+    }
+
+    #[test]
+    fn threads_follow_the_callers_pool() {
+        for n in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap();
+            assert_eq!(pool.install(|| threads_for(MIN_PARALLEL_PIXELS)), n);
+        }
+        assert_eq!(threads_for(MIN_PARALLEL_PIXELS - 1), 1);
     }
 }

@@ -706,6 +706,42 @@ mod tests {
         assert!(a[0].abs_diff(b[0]) > 80, "{a:?} {b:?}");
     }
 
+    /// The public entry point on rayon pools of several sizes (as a caller, or
+    /// `RAYON_NUM_THREADS`, would size them), on a box large enough to run in parallel.
+    #[test]
+    fn the_same_bits_on_any_pool() {
+        let img = RgbImage::from_fn(400, 300, |x, y| {
+            let t = ((x + y) % 256) as u8;
+            Rgb([
+                255 - t / 2,
+                200 - t / 3,
+                40 + t / 2 + ((x * 7 + y * 13) % 5) as u8,
+            ])
+        });
+        let mask = PixelMask::rasterize(&square(2.0, 2.0, 398.0, 298.0), 400, 300).unwrap();
+        assert!(par::threads_for(400 * 300) >= 1);
+        let params = ToneParams::default();
+        let runs: Vec<RegionTone> = [1, 2, 3]
+            .iter()
+            .map(|&n| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build()
+                    .unwrap();
+                assert_eq!(pool.install(|| par::threads_for(400 * 300)), n);
+                pool.install(|| extract_tone_masked(&img, &mask, &params))
+                    .unwrap()
+            })
+            .collect();
+        for r in &runs[1..] {
+            let bits = |t: &RegionTone| -> Vec<u64> {
+                t.tone.values.iter().map(|v| v.to_bits()).collect()
+            };
+            assert_eq!(bits(r), bits(&runs[0]));
+            assert_eq!(format!("{r:?}"), format!("{:?}", runs[0]));
+        }
+    }
+
     #[test]
     fn invalid_parameters_are_rejected() {
         let img = RgbImage::new(4, 4);

@@ -552,7 +552,7 @@ pub fn choose_threads(
     }
     let palette = PreparedPalette::new(&catalogue);
     let keep = params.candidates.max(1);
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = rayon::current_num_threads();
     let menus: Vec<Menu> = crate::par::map_blocks(looks.len(), 1, threads.min(looks.len()), |r| {
         looks[r.start].menu(&palette, keep)
     });

@@ -8,6 +8,7 @@
 //! (`spacing` square centred on it), weighted by the share of that cell inside the region,
 //! so integrals over the region are right at its border too.
 
+use crate::error::{Error, require_positive};
 use crate::field::{DensityField, DirectionField};
 use crate::geom::{Point, Vector, pt};
 use crate::grid::GridSpec;
@@ -26,17 +27,40 @@ pub struct Divergence {
     pub weight: Vec<f64>,
 }
 
+/// The most nodes a divergence grid may have: 32 million (about 1.3 GB at 40 bytes a
+/// node), a 2.2 m square at the default 0.4 mm spacing. Like the preview's pixel cap, it
+/// turns an absurd size into an error instead of an allocation failure.
+pub const MAX_GRID_NODES: usize = 32 << 20;
+
 /// Sub-samples per axis when measuring the share of a dual cell inside the region.
 const SUB: usize = 4;
 
 impl Divergence {
     /// Samples `Z = alpha v` on a grid of the given spacing over `region` and differentiates.
-    pub fn compute<V, A>(region: &Region, direction: &V, density: &A, spacing: f64) -> Divergence
+    ///
+    /// Refuses ([`Error::GridTooLarge`]) a grid of more than [`MAX_GRID_NODES`] nodes
+    /// (about 40 bytes each), and a spacing that is not finite and positive.
+    pub fn compute<V, A>(
+        region: &Region,
+        direction: &V,
+        density: &A,
+        spacing: f64,
+    ) -> Result<Divergence, Error>
     where
         V: DirectionField + ?Sized,
         A: DensityField + ?Sized,
     {
-        let spec = GridSpec::covering(region.bbox(), spacing, 1);
+        require_positive("spacing", spacing)?;
+        let b = region.bbox();
+        let nodes = (b.width() / spacing + 4.0) * (b.height() / spacing + 4.0);
+        if !(nodes <= MAX_GRID_NODES as f64) {
+            return Err(Error::GridTooLarge {
+                what: "divergence",
+                nodes,
+                max: MAX_GRID_NODES as f64,
+            });
+        }
+        let spec = GridSpec::covering(b, spacing, 1);
         let (nx, ny) = (spec.nx, spec.ny);
         let h = spacing;
 
@@ -147,12 +171,12 @@ impl Divergence {
                 div[k] = if cnt > 0 { acc / cnt as f64 } else { 0.0 };
             }
         }
-        Divergence {
+        Ok(Divergence {
             spec,
             z,
             div,
             weight,
-        }
+        })
     }
 
     /// Area of one dual cell, mm^2.
@@ -225,12 +249,33 @@ mod tests {
     }
 
     #[test]
+    fn absurd_grids_are_refused_before_allocating() {
+        let v = |_: Point| Some(Vector::new(1.0, 0.0));
+        let a = |_: Point| Some(1.0);
+        // 2 m at 0.05 mm: 1.6e9 nodes (the issue's --size-mm 2000 --thread-mm 0.05).
+        let e = Divergence::compute(&square(2000.0), &v, &a, 0.05).unwrap_err();
+        assert!(
+            matches!(e, Error::GridTooLarge { nodes, .. } if nodes > 1.5e9),
+            "{e}"
+        );
+        assert!(e.to_string().contains("raise the thread width"), "{e}");
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(Divergence::compute(&square(10.0), &v, &a, bad).is_err());
+        }
+        // Just under the cap is accepted in principle: the estimate matches the grid.
+        let d = Divergence::compute(&square(20.0), &v, &a, 0.4).unwrap();
+        let b = square(20.0).bbox();
+        let est = (b.width() / 0.4 + 4.0) * (b.height() / 0.4 + 4.0);
+        assert!(d.spec.len() as f64 <= est, "{} > {est}", d.spec.len());
+    }
+
+    #[test]
     fn linear_ramp_along_the_flow() {
         // alpha = 0.1 x, v = (1, 0): div Z = 0.1 everywhere, integral = 0.1 * area.
         let r = square(20.0);
         let v = |_: Point| Some(Vector::new(1.0, 0.0));
         let a = |p: Point| Some(0.1 * p.x);
-        let d = Divergence::compute(&r, &v, &a, 0.4);
+        let d = Divergence::compute(&r, &v, &a, 0.4).unwrap();
         let (pos, neg) = d.integrals();
         assert!((pos - 40.0).abs() < 0.4, "{pos}");
         assert_eq!(neg, 0.0);
@@ -246,7 +291,7 @@ mod tests {
         let r = square(10.0);
         let v = |_: Point| Some(Vector::new(1.0, 0.0));
         let a = |p: Point| Some(1.0 + 0.2 * p.y);
-        let d = Divergence::compute(&r, &v, &a, 0.5);
+        let d = Divergence::compute(&r, &v, &a, 0.5).unwrap();
         assert!(d.div.iter().all(|x| *x == 0.0));
     }
 
@@ -255,7 +300,7 @@ mod tests {
         let tri = Region::new(vec![pt(0.0, 0.0), pt(30.0, 0.0), pt(0.0, 20.0)]).unwrap();
         let v = |_: Point| Some(Vector::new(1.0, 0.0));
         let a = |_: Point| Some(1.0);
-        let d = Divergence::compute(&tri, &v, &a, 0.25);
+        let d = Divergence::compute(&tri, &v, &a, 0.25).unwrap();
         let area: f64 = d.weight.iter().sum::<f64>() * d.cell_area();
         assert!((area - 300.0).abs() < 0.5, "{area}");
     }

@@ -81,6 +81,19 @@ pub enum Error {
         /// Largest allowed value.
         hi: f64,
     },
+    /// A grid over the region would be too large to hold: the grid spacing (by default the
+    /// thread width) is too fine for the region's size.
+    #[error(
+        "the {what} grid would have {nodes:.3e} nodes, above the limit of {max:.1e}: raise the thread width (or grid spacing) or shrink the region"
+    )]
+    GridTooLarge {
+        /// Which grid.
+        what: &'static str,
+        /// Nodes asked for (a float: the count may not fit an integer).
+        nodes: f64,
+        /// The limit, [`crate::MAX_GRID_NODES`].
+        max: f64,
+    },
 }
 
 /// Checks that a parameter is finite and strictly positive.

@@ -38,7 +38,7 @@ mod triangulate;
 pub use assign::{
     AssignParams, Assignment, SparseAssignment, assign_sinks, solve_sparse_assignment, trim,
 };
-pub use divergence::Divergence;
+pub use divergence::{Divergence, MAX_GRID_NODES};
 pub use error::{Error, require_positive, require_range};
 pub use field::{DensityField, DirectionField, Rotated};
 pub use geom::{

@@ -493,7 +493,7 @@ mod tests {
         let r = square(20.0);
         let v = |_: Point| Some(Vector::new(1.0, 0.0));
         let a = |p: Point| Some(0.1 * p.x + 0.05);
-        let d = Divergence::compute(&r, &v, &a, 0.4);
+        let d = Divergence::compute(&r, &v, &a, 0.4).unwrap();
         let s = sample_interior(&d, &r, 1.0);
         assert_eq!(s.points.len() as f64, s.integral.round());
         assert!(s.points.len() >= 38, "{}", s.points.len());

@@ -143,7 +143,7 @@ where
 {
     params.validate()?;
     let h = params.grid_spacing();
-    let div = Divergence::compute(region, direction, density, h);
+    let div = Divergence::compute(region, direction, density, h)?;
     let sources = sample_interior(&div, region, 1.0);
     let sinks = sample_interior(&div, region, -1.0);
     let boundary = sample_boundary(region, direction, density, h);

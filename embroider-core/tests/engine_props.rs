@@ -15,7 +15,7 @@ proptest! {
 
     #[test]
     fn sampling_is_exact((region, flow) in case()) {
-        let div = Divergence::compute(&region, &flow, &flow, 0.4);
+        let div = Divergence::compute(&region, &flow, &flow, 0.4).unwrap();
         let (pos, neg) = div.integrals();
         let sources = sample_interior(&div, &region, 1.0);
         let sinks = sample_interior(&div, &region, -1.0);
@@ -48,7 +48,7 @@ proptest! {
 
     #[test]
     fn divergence_theorem_holds((region, flow) in case()) {
-        let div = Divergence::compute(&region, &flow, &flow, 0.2);
+        let div = Divergence::compute(&region, &flow, &flow, 0.2).unwrap();
         let (pos, neg) = div.integrals();
         let b = sample_boundary(&region, &flow, &flow, 0.05);
         let gross = b.inflow + b.outflow;

@@ -505,43 +505,7 @@ impl Regularizer {
 
     /// Solves with the weights given at construction (or the last `set_weights`).
     pub fn solve(&self) -> Regularized {
-        let ws = [
-            self.weights.den,
-            self.weights.dir,
-            self.weights.stretch,
-            self.weights.reg,
-        ];
-        let mut b = vec![0.0; self.n_unknowns];
-        for (w, rhs) in ws.iter().zip(&self.rhs) {
-            for (bi, r) in b.iter_mut().zip(rhs) {
-                *bi += w * r;
-            }
-        }
-        let x = self.solver.solve(&b);
-        // Displacements, ends back onto the outline, the rest clipped to the region.
-        let mut pos = self.flat.clone();
-        let mut clipped = 0;
-        for (v, p) in pos.iter_mut().enumerate() {
-            match self.dofs[v] {
-                Dof::Free(u) => {
-                    *p += Vector::new(x[u as usize], x[u as usize + 1]);
-                    if !self.region.contains(*p) {
-                        *p = self.region.closest_point(*p).point;
-                        clipped += 1;
-                    }
-                }
-                Dof::Along(u, t, true) => {
-                    *p = self.region.closest_point(*p + t * x[u as usize]).point;
-                }
-                Dof::Along(u, t, false) => {
-                    *p += t * x[u as usize];
-                    if !self.region.contains(*p) {
-                        *p = self.region.closest_point(*p).point;
-                        clipped += 1;
-                    }
-                }
-            }
-        }
+        let (pos, clipped) = self.displaced(true);
         // The unmoved lines' terms were computed once; only the weighting changes.
         let before = self.weigh(self.rest_terms);
         let after = self.energy(&pos);
@@ -557,6 +521,52 @@ impl Regularizer {
             clipped,
             kept_input,
         }
+    }
+
+    /// The exact minimiser of Eq. (2) for the current weights, before anything is moved
+    /// back into the region (flat, line by line as [`Regularizer::rest_lines`]): what
+    /// [`Regularizer::solve`] clips. For tests and diagnostics; [`Regularizer::energy`]
+    /// evaluates it.
+    pub fn minimiser(&self) -> Vec<Point> {
+        self.displaced(false).0
+    }
+
+    /// The rest vertices moved by one linear solve; with `clip`, ends on the outline are
+    /// put back onto it and vertices pushed outside onto the closest outline point
+    /// (counted).
+    fn displaced(&self, clip: bool) -> (Vec<Point>, usize) {
+        let ws = [
+            self.weights.den,
+            self.weights.dir,
+            self.weights.stretch,
+            self.weights.reg,
+        ];
+        let mut b = vec![0.0; self.n_unknowns];
+        for (w, rhs) in ws.iter().zip(&self.rhs) {
+            for (bi, r) in b.iter_mut().zip(rhs) {
+                *bi += w * r;
+            }
+        }
+        let x = self.solver.solve(&b);
+        let mut pos = self.flat.clone();
+        let mut clipped = 0;
+        for (v, p) in pos.iter_mut().enumerate() {
+            let on_outline = matches!(self.dofs[v], Dof::Along(_, _, true));
+            *p += match self.dofs[v] {
+                Dof::Free(u) => Vector::new(x[u as usize], x[u as usize + 1]),
+                Dof::Along(u, t, _) => t * x[u as usize],
+            };
+            if !clip {
+                continue;
+            }
+            if on_outline {
+                *p = self.region.closest_point(*p).point;
+            } else if !self.region.contains(*p) {
+                *p = self.region.closest_point(*p).point;
+                clipped += 1;
+            }
+        }
+        (pos, clipped)
     }
 
     /// New weights, same sparsity: a numeric refactorisation only (the slider).

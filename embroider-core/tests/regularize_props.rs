@@ -37,6 +37,13 @@ proptest! {
         let params = RegularizeParams { weights: Weights::from_trade_off(t), ..RegularizeParams::default() };
         let reg = Regularizer::new(&region, &lines, &flow, &flow, &params).unwrap();
         let out = reg.solve();
+        // The solve itself, before any clipping or fallback to the input, must lower the
+        // energy: the unmoved lines are one of the positions it minimises over.
+        let rest: Vec<Point> = reg.rest_lines().iter().flatten().copied().collect();
+        let e_rest = reg.energy(&rest).total;
+        let e_min = reg.energy(&reg.minimiser()).total;
+        prop_assert!(e_min <= e_rest * (1.0 + 1e-9) + 1e-12,
+            "the minimiser's energy {} is above the rest lines' {}", e_min, e_rest);
         prop_assert!(out.after.total <= out.before.total * (1.0 + 1e-12) + 1e-12,
             "energy rose from {} to {}", out.before.total, out.after.total);
         for l in &out.lines {
@@ -54,6 +61,40 @@ proptest! {
                 .unwrap()
                 .install(|| Regularizer::new(&region, &lines, &flow, &flow, &params).unwrap().solve());
             prop_assert_eq!(&out.lines, &other.lines);
+        }
+    }
+
+    /// With free motion (two unknowns per vertex), the minimiser is stationary: moving any
+    /// interior vertex a little either way does not lower Eq. (2).
+    #[test]
+    fn the_minimiser_is_a_minimum((region, flow) in case(), t in 0.0f64..1.0, pick in 0usize..1000, angle in 0.0f64..6.3) {
+        let lines = lines_of(&region, &flow);
+        prop_assume!(!lines.is_empty());
+        let params = RegularizeParams {
+            weights: Weights::from_trade_off(t),
+            across_only: false,
+            ..RegularizeParams::default()
+        };
+        let reg = Regularizer::new(&region, &lines, &flow, &flow, &params).unwrap();
+        let x = reg.minimiser();
+        let e = reg.energy(&x).total;
+        let mut interior = Vec::new();
+        let mut start = 0;
+        for l in reg.rest_lines() {
+            interior.extend(start + 1..start + l.len().saturating_sub(1));
+            start += l.len();
+        }
+        prop_assume!(!interior.is_empty());
+        let dir = Vector::new(angle.cos(), angle.sin()) * 1e-4;
+        for k in 0..8.min(interior.len()) {
+            let v = interior[(pick + k * 7919) % interior.len()];
+            for sign in [1.0, -1.0] {
+                let mut y = x.clone();
+                y[v] += dir * sign;
+                let ey = reg.energy(&y).total;
+                prop_assert!(ey >= e - 1e-9 * e.max(1.0),
+                    "moving vertex {} by {:?} lowers the energy {} to {}", v, dir * sign, e, ey);
+            }
         }
     }
 
@@ -183,10 +224,12 @@ fn moving_across_only_changes_little() {
         println!(
             "trade_off {t:.3}: energy gap {rel:.2e} of the improvement, largest offset {worst:.4} mm"
         );
+        // What docs/algorithm.md states: all but 2e-6 of the improvement, lines within
+        // 0.015 mm.
         assert!(
-            rel < 0.02,
+            rel < 2e-6,
             "t {t}: across-only loses {rel} of the improvement"
         );
-        assert!(worst < 0.1, "t {t}: {worst} mm");
+        assert!(worst < 0.015, "t {t}: {worst} mm");
     }
 }

@@ -221,13 +221,19 @@ fn write_all(
         Box<dyn Fn() -> anyhow::Result<Vec<u8>> + Send + Sync + 'a>,
     );
     let design = &out.design;
+    // Previews draw threads as wide as the design was planned for (--thread-mm).
+    let preview = PreviewParams {
+        thread_width_mm: out.report.thread_mm,
+        ..PreviewParams::default()
+    };
+    let preview = &preview;
     let mut jobs: Vec<Job<'_>> = Vec::new();
     if let Some(p) = extras.preview {
         jobs.push((
             p,
             Box::new(move || {
                 let mut bytes = Vec::new();
-                write_png(design, &PreviewParams::default(), &mut bytes)?;
+                write_png(design, preview, &mut bytes)?;
                 Ok(bytes)
             }),
         ));
@@ -236,7 +242,7 @@ fn write_all(
         jobs.push((
             p,
             Box::new(move || {
-                let img = render_compare(design, image, *crop, &PreviewParams::default())?;
+                let img = render_compare(design, image, *crop, preview)?;
                 let mut bytes = Vec::new();
                 encode_png(&img, &mut bytes)?;
                 Ok(bytes)
@@ -259,12 +265,7 @@ fn write_all(
             p,
             Box::new(move || {
                 let mut bytes = Vec::new();
-                render_svg_with_connectors(
-                    design,
-                    &out.connectors,
-                    &PreviewParams::default(),
-                    &mut bytes,
-                )?;
+                render_svg_with_connectors(design, &out.connectors, preview, &mut bytes)?;
                 Ok(bytes)
             }),
         ));

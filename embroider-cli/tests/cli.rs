@@ -156,6 +156,43 @@ fn convert_to_every_format_and_inspect() {
 /// The report's connector fields, `--max-connector-mm` (0: every layer one path, no trim
 /// inside it; a small cut: trims) and the SVG's connectors group (issue 13).
 #[test]
+fn previews_draw_the_thread_width_in_use() {
+    let (dir, design) = demo("thread-width");
+    for (mm, want) in [("0.6", "0.600"), ("0.4", "0.400")] {
+        let svg = dir.join(format!("t{mm}.svg"));
+        let out = run(&[
+            "convert",
+            s(&design),
+            "--size-mm",
+            "30",
+            "--thread-mm",
+            mm,
+            "-o",
+            s(&dir.join(format!("t{mm}.dst"))),
+            "--svg",
+            s(&svg),
+            "--quiet",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = std::fs::read_to_string(&svg).unwrap();
+        // The stitches' group carries the thread width; jumps and connectors are thinner.
+        let stitches = text
+            .split("<g ")
+            .find(|g| g.contains("stroke-linejoin=\"round\""))
+            .expect("a group of stitches");
+        assert!(
+            stitches.contains(&format!("stroke-width=\"{want}\"")),
+            "--thread-mm {mm}: {}",
+            &stitches[..stitches.len().min(200)]
+        );
+    }
+}
+
+#[test]
 fn connectors_are_reported_cut_and_drawn() {
     let (dir, design) = demo("connectors");
     let layers = |v: &Value| -> Vec<Value> {

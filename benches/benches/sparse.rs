@@ -4,7 +4,8 @@
 //! then the numeric phase alone, ours against faer's.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use embroider_core::{NalgebraSpd, Point, SpdSolver, SymmetricBuilder, pt};
+use embroider_benches::baselines::{FaerNumeric, NalgebraSpd};
+use embroider_core::{Point, SpdSolver, SymmetricBuilder, pt};
 use std::hint::black_box;
 
 /// `|L u|^2 + |u|^2` on an `m x m` grid, L the 5-point graph Laplacian.
@@ -64,8 +65,10 @@ fn solvers(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("numeric-ours", n), &vals, |b, vals| {
             b.iter(|| s.refactor_values(black_box(vals)).unwrap())
         });
+        let mut faer = FaerNumeric::analyse(&a).unwrap();
+        assert_eq!(faer.values(&a), vals, "the same stored values");
         g.bench_with_input(BenchmarkId::new("numeric-faer", n), &vals, |b, vals| {
-            b.iter(|| s.refactor_values_with_faer(black_box(vals)).unwrap())
+            b.iter(|| faer.refactor_values(black_box(vals)).unwrap())
         });
     }
     g.finish();

@@ -1,7 +1,10 @@
 //! Seeded input generators for embroider's criterion benches.
 //!
 //! Everything here is deterministic: the same seed gives the same region and strokes, so
-//! bench numbers compare across runs and machines.
+//! bench numbers compare across runs and machines. [`baselines`] holds the solvers the
+//! sparse bench measures ours against.
+
+pub mod baselines;
 
 use embroider_core::{Point, Region, pt};
 use embroider_fields::Stroke;

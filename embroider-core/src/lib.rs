@@ -52,7 +52,7 @@ pub use regularize::{
     regularize,
 };
 pub use sampling::{BoundarySamples, InteriorSamples, Leaf, sample_boundary, sample_interior};
-pub use sparse::{NalgebraSpd, SpdSolver, SymmetricBuilder, adjacency, nested_dissection};
+pub use sparse::{SpdSolver, SymmetricBuilder, adjacency, nested_dissection};
 pub use streamlines::{EngineParams, EngineStats, Streamline, Streamlines, streamlines};
 pub use trace::{EndReason, SourceKind, TraceParams, trace};
 pub use triangulate::{LineTriangulation, VertexRef, triangulate_lines};

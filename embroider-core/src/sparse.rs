@@ -7,15 +7,12 @@
 //! biharmonic systems of the stroke field, and it separates the symbolic and numeric phases
 //! that the regulariser's slider needs. [`SpdSolver`] is faer's ordering, symbolic analysis
 //! and solves around our own numeric phase (`cholesky.rs`, faster on our many small
-//! supernodes and parallel); [`NalgebraSpd`] stays for the comparison.
+//! supernodes and parallel). The baselines of that comparison (nalgebra-sparse, and faer's
+//! own numeric phase) live in the benches crate (`embroider_benches::baselines`).
 
 use crate::cholesky::{Supernodal, postordered};
 use crate::error::Error;
 use crate::geom::Point;
-use nalgebra::DMatrix;
-use nalgebra_sparse::CscMatrix;
-use nalgebra_sparse::factorization::CscCholesky;
-use nalgebra_sparse::pattern::SparsityPattern;
 
 /// Accumulates the entries of a symmetric matrix. Only `i >= j` is stored; `add(i, j, v)` with
 /// `i != j` means both `A[i][j]` and `A[j][i]` receive `v`. Repeated entries are summed.
@@ -64,6 +61,14 @@ impl SymmetricBuilder {
         }
     }
 
+    /// The recorded entries `(i, j, v)` with `i >= j`, in call order (before summing
+    /// duplicates).
+    pub fn entries(&self) -> impl ExactSizeIterator<Item = (usize, usize, f64)> + '_ {
+        self.entries
+            .iter()
+            .map(|&(i, j, v)| (i as usize, j as usize, v))
+    }
+
     /// The values of the `add` calls, in call order (see [`SpdSolver::slots`]).
     pub fn values(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
         self.entries.iter().map(|e| e.2)
@@ -85,116 +90,6 @@ impl SymmetricBuilder {
             }
         }
         y
-    }
-}
-
-/// nalgebra-sparse's Cholesky behind an optional nested dissection permutation `P`
-/// (`P A P^T = L L^T`). Kept to measure against [`SpdSolver`]; see docs/benchmarks.md.
-#[derive(Debug, Clone)]
-pub struct NalgebraSpd {
-    /// `perm[new] = old`.
-    perm: Vec<usize>,
-    chol: CscCholesky<f64>,
-    nnz_l: usize,
-}
-
-impl NalgebraSpd {
-    /// Factors the matrix. With `coords` (a position per unknown; several unknowns may share
-    /// one, as the x and y of a vertex do) the unknowns are reordered by nested dissection;
-    /// without, they are factored in their given order, as nalgebra-sparse does by itself.
-    pub fn new(matrix: &SymmetricBuilder, coords: Option<&[Point]>) -> Result<NalgebraSpd, Error> {
-        let n = matrix.n;
-        let perm = match coords {
-            Some(c) => {
-                assert_eq!(c.len(), n, "one position per unknown");
-                nested_dissection(c, &adjacency(matrix))
-            }
-            None => (0..n).collect(),
-        };
-        let mut inv = vec![0usize; n];
-        for (new, &old) in perm.iter().enumerate() {
-            inv[old] = new;
-        }
-        // Full symmetric CSC of the permuted matrix, duplicates summed.
-        let mut full: Vec<(u32, u32, f64)> = Vec::with_capacity(matrix.entries.len() * 2);
-        for &(i, j, v) in &matrix.entries {
-            let (pi, pj) = (inv[i as usize] as u32, inv[j as usize] as u32);
-            full.push((pj, pi, v));
-            if pi != pj {
-                full.push((pi, pj, v));
-            }
-        }
-        // (column, row) order.
-        full.sort_unstable_by_key(|&(c, r, _)| (c, r));
-        let mut offsets = vec![0usize; n + 1];
-        let mut rows: Vec<usize> = Vec::with_capacity(full.len());
-        let mut vals: Vec<f64> = Vec::with_capacity(full.len());
-        let mut last: Option<(u32, u32)> = None;
-        for &(c, r, v) in &full {
-            if last == Some((c, r)) {
-                *vals.last_mut().expect("an entry was pushed") += v;
-            } else {
-                rows.push(r as usize);
-                vals.push(v);
-                offsets[c as usize + 1] += 1;
-                last = Some((c, r));
-            }
-        }
-        for c in 0..n {
-            offsets[c + 1] += offsets[c];
-        }
-        if vals.iter().any(|v| !v.is_finite()) {
-            return Err(Error::Solver {
-                reason: "the system has a non-finite coefficient",
-            });
-        }
-        let pattern =
-            SparsityPattern::try_from_offsets_and_indices(n, n, offsets, rows).map_err(|_| {
-                Error::Solver {
-                    reason: "internal error: invalid sparsity pattern",
-                }
-            })?;
-        let csc =
-            CscMatrix::try_from_pattern_and_values(pattern, vals).map_err(|_| Error::Solver {
-                reason: "internal error: invalid matrix values",
-            })?;
-        let chol = CscCholesky::factor(&csc).map_err(|_| Error::Solver {
-            reason: "the system is not positive definite",
-        })?;
-        let nnz_l = chol.l().nnz();
-        Ok(NalgebraSpd { perm, chol, nnz_l })
-    }
-
-    /// Non-zeros in the Cholesky factor (a measure of fill).
-    pub fn factor_nnz(&self) -> usize {
-        self.nnz_l
-    }
-
-    /// Solves `A x = b` for several right-hand sides at once.
-    pub fn solve_many(&self, rhs: &[&[f64]]) -> Vec<Vec<f64>> {
-        let n = self.perm.len();
-        let mut b = DMatrix::<f64>::zeros(n, rhs.len());
-        for (c, r) in rhs.iter().enumerate() {
-            for (new, &old) in self.perm.iter().enumerate() {
-                b[(new, c)] = r[old];
-            }
-        }
-        self.chol.solve_mut(&mut b);
-        rhs.iter()
-            .enumerate()
-            .map(|(c, _)| {
-                let mut x = vec![0.0; n];
-                for (new, &old) in self.perm.iter().enumerate() {
-                    x[old] = b[(new, c)];
-                }
-                x
-            })
-            .collect()
-    }
-
-    /// Solves `A x = b`.
-    pub fn solve(&self, rhs: &[f64]) -> Vec<f64> {
-        self.solve_many(&[rhs]).pop().expect("one right-hand side")
     }
 }
 
@@ -376,32 +271,20 @@ mod tests {
 
     #[test]
     fn solves_grid_laplacian() {
-        let (a, coords) = grid_system(40);
+        // nalgebra-sparse's solution agrees (checked in `embroider_benches::baselines`).
+        let (a, _) = grid_system(40);
         let b: Vec<f64> = (0..a.dim())
             .map(|i| ((i * 7919) % 13) as f64 - 6.0)
             .collect();
-        let s = NalgebraSpd::new(&a, Some(&coords)).unwrap();
-        let x = s.solve(&b);
-        let r = a.mul_vec(&x);
+        let mut f = SpdSolver::new(&a).unwrap();
+        let y = f.solve(&b);
+        let r = a.mul_vec(&y);
         let err = r
             .iter()
             .zip(&b)
             .map(|(p, q)| (p - q).abs())
             .fold(0.0, f64::max);
         assert!(err < 1e-9, "residual {err}");
-        // Nested dissection keeps the fill well below the banded order's n * m.
-        assert!(s.factor_nnz() < 40 * 40 * 40 / 2, "fill {}", s.factor_nnz());
-        let plain = NalgebraSpd::new(&a, None).unwrap();
-        assert!(plain.factor_nnz() > s.factor_nnz());
-
-        let mut f = SpdSolver::new(&a).unwrap();
-        let y = f.solve(&b);
-        let diff = x
-            .iter()
-            .zip(&y)
-            .map(|(p, q)| (p - q).abs())
-            .fold(0.0, f64::max);
-        assert!(diff < 1e-9, "faer and nalgebra-sparse disagree by {diff}");
         // Same pattern, doubled values: the solution halves.
         let (mut a2, _) = grid_system(40);
         a2.entries.iter_mut().for_each(|e| e.2 *= 2.0);
@@ -421,8 +304,6 @@ mod tests {
         let mut a = SymmetricBuilder::new(2);
         a.add(0, 0, 1.0);
         a.add(1, 1, -1.0);
-        let e = NalgebraSpd::new(&a, Some(&[pt(0.0, 0.0), pt(1.0, 0.0)])).unwrap_err();
-        assert!(e.to_string().contains("not positive definite"));
         let e = SpdSolver::new(&a).unwrap_err();
         assert!(e.to_string().contains("not positive definite"));
         // A large one, whose failing pivot sits in one of the subtrees factored in parallel.
@@ -817,14 +698,6 @@ impl SpdSolver {
         if let Some(numeric) = &self.numeric {
             return numeric.factor(vals, &mut self.l_values);
         }
-        self.faer_factor(vals)
-    }
-
-    /// [`SpdSolver::refactor_values`] through faer's own (sequential) numeric phase instead
-    /// of ours: the same factor up to rounding. Kept for the comparison in
-    /// `benches/benches/sparse.rs`.
-    pub fn refactor_values_with_faer(&mut self, vals: &[f64]) -> Result<(), Error> {
-        self.check_values(vals)?;
         self.faer_factor(vals)
     }
 

@@ -5,7 +5,7 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use embroider_benches::comb_document;
-use embroider_stitch::{PipelineParams, convert};
+use embroider_cli::{PipelineParams, convert};
 use std::hint::black_box;
 
 fn comb(c: &mut Criterion) {

@@ -3,7 +3,8 @@
 //! and a preview within 1.0 s), with the four writers and the PNG preview.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use embroider_stitch::{Format, PipelineParams, PreviewParams, convert, demo_document, write_png};
+use embroider_cli::{PipelineParams, convert, demo_document};
+use embroider_stitch::{Format, PreviewParams, write_png};
 use std::hint::black_box;
 
 fn pipeline(c: &mut Criterion) {

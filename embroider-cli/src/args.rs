@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
+use embroider_cli::{Palette, PipelineParams};
 use embroider_color::{BUILTIN_CATALOGUES, Catalogue, read_palette_path};
-use embroider_stitch::{Palette, PipelineParams};
 
 /// A mistake in the command line: exit code 2.
 #[derive(Debug)]
@@ -83,7 +83,7 @@ pub struct ConvertArgs {
     pub trade_off: Option<f64>,
     /// Threads: a built-in chart (`embroider palettes` lists them), exact (the image's
     /// colours), or a palette file (.gpl, .csv).
-    #[arg(long, default_value = embroider_stitch::DEFAULT_PALETTE)]
+    #[arg(long, default_value = embroider_cli::DEFAULT_PALETTE)]
     pub palette: String,
     /// Most distinct threads in the design.
     #[arg(long, default_value_t = 10)]
@@ -92,7 +92,7 @@ pub struct ConvertArgs {
     #[arg(long, default_value_t = 90.0, allow_negative_numbers = true)]
     pub background_angle: f64,
     /// Cut connectors longer than this, in mm (tie off, trim, start again); 0 never cuts.
-    #[arg(long, default_value_t = embroider_stitch::MAX_CONNECTOR_MM, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = embroider_cli::MAX_CONNECTOR_MM, allow_negative_numbers = true)]
     pub max_connector_mm: f64,
     /// No progress and no summary.
     #[arg(short, long)]

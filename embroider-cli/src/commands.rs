@@ -3,11 +3,14 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use embroider_cli::{
+    PipelineOutput, PipelineParams, Progress, StitchHistogram, convert, demo_document,
+};
 use embroider_color::{BUILTIN_CATALOGUES, Catalogue};
 use embroider_fields::{DesignOptions, LabelmeDocument};
 use embroider_stitch::{
-    Design, Format, PipelineOutput, PipelineParams, PreviewParams, Progress, StitchHistogram,
-    convert, demo_document, encode_png, render_compare, render_svg_with_connectors, write_png,
+    Design, Format, PreviewParams, encode_png, render_compare, render_svg_with_connectors,
+    write_png,
 };
 use serde_json::json;
 

@@ -1,7 +1,36 @@
-//! The library half of the `embroider` command line: the checks the binary runs before any
-//! work, kept here as plain functions so tests can call them directly.
+//! The whole-design pipeline of embroider, and the library half of the `embroider` command
+//! line.
 //!
-//! Everything here is internal to the command line and outside semver.
+//! [`convert`] composes the other crates (paper sections 3 and 4.3): a Labelme document and
+//! its image (`embroider-fields`) in; per region the tone and colours (`embroider-color`), the
+//! direction and density fields, the streamline engine and the regulariser
+//! (`embroider-core`), joining and stitch planning (`embroider-stitch`); the threads chosen
+//! for the whole design; a [`Design`](embroider_stitch::Design) and its quality [`Report`]
+//! out. [`demo_document`] is the built-in demo design.
+//!
+//! The `cli` feature (on by default) builds the `embroider` binary and pulls its
+//! command-line dependencies (clap, indicatif, anyhow); depend on this crate with
+//! `default-features = false` for the pipeline alone.
+//!
+//! ```
+//! use embroider_cli::{PipelineParams, convert, demo_document};
+//! use embroider_stitch::Format;
+//!
+//! let doc = demo_document()?;
+//! let params = PipelineParams {
+//!     size_mm: 20.0,
+//!     ..PipelineParams::default()
+//! };
+//! let out = convert(&doc, &params, &mut |_| {})?;
+//! assert_eq!(out.report.regions.len(), 2);
+//! let mut dst = Vec::new();
+//! Format::Dst.write(&out.design, &mut dst)?;
+//! # Ok::<(), embroider_cli::Error>(())
+//! ```
+//!
+//! [`paths`] holds the checks the binary runs before any work (no output may be an input or
+//! another output), kept as plain functions so tests can call them; it is internal to the
+//! command line and outside semver:
 //!
 //! ```
 //! use embroider_cli::paths::{Role, find_conflict};
@@ -12,5 +41,23 @@
 //! let conflict = find_conflict(&inputs, &outputs).expect("the same file");
 //! assert_eq!(conflict.to_string(), "--report ./design.json is the input design (design.json)");
 //! ```
+#![deny(clippy::print_stdout, clippy::print_stderr)]
 
+mod demo;
+mod error;
+mod metrics;
 pub mod paths;
+mod pipeline;
+
+pub use demo::demo_document;
+pub use error::Error;
+pub use metrics::{
+    CountsReport, HISTOGRAM_BIN_MM, HISTOGRAM_BINS, LONG_STITCH_MM, LayerReport, LayerTimings,
+    RegionReport, Report, SHORT_STITCH_MM, Stats, StitchHistogram, ThreadReport, Timings,
+    density_error, direction_error,
+};
+pub use pipeline::{
+    BYTES_PER_AREA_CELL, BYTES_PER_GRID_CELL, DEFAULT_PALETTE, DEFAULT_TRADE_OFF, MAX_CONNECTOR_MM,
+    MEMORY_BUDGET_BYTES, Palette, PipelineOutput, PipelineParams, Progress, SewingOrder,
+    WorkEstimate, convert, estimate_work,
+};

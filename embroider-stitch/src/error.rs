@@ -1,6 +1,7 @@
 //! The error type of `embroider-stitch`.
 
-/// What can go wrong while building, checking, writing or reading a design.
+/// What can go wrong while joining, planning, building, checking, writing, reading or
+/// previewing a design. The whole-design pipeline's errors are `embroider_cli::Error`.
 ///
 /// Messages are lowercase, have no final period and carry the context a user needs: the
 /// index of the offending stitch record, coordinates in design millimetres, the format and the
@@ -144,45 +145,6 @@ pub enum Error {
         /// Its y coordinate in mm.
         y: f64,
     },
-    /// A Labelme document could not be read or turned into a design (the message names the
-    /// file and the shape).
-    #[error(transparent)]
-    Fields(#[from] embroider_fields::Error),
-    /// The design as a whole could not be converted: invalid parameters, an undecodable
-    /// image, a thread budget that cannot be met.
-    #[error("{source_name}: {reason}")]
-    Input {
-        /// The document.
-        source_name: String,
-        /// What is wrong.
-        reason: String,
-    },
-    /// The design would need more memory than the budget
-    /// ([`crate::PipelineParams::memory_budget_bytes`]); refused before any work.
-    #[error(
-        "{source_name}: the design would need about {} ({}), above the budget of {}; lower --size-mm or raise --thread-mm",
-        gib(*bytes), stitch_count(*stitches), gib(*budget_bytes as f64)
-    )]
-    TooMuchWork {
-        /// The document.
-        source_name: String,
-        /// Estimated peak memory, bytes ([`crate::WorkEstimate::bytes`]).
-        bytes: f64,
-        /// Estimated stitches ([`crate::WorkEstimate::stitches`]).
-        stitches: f64,
-        /// The budget, bytes.
-        budget_bytes: u64,
-    },
-    /// One region could not be converted.
-    #[error("{source_name}: {label}: {reason}")]
-    Region {
-        /// The document.
-        source_name: String,
-        /// The region's label (`region-N`).
-        label: String,
-        /// The stage and what went wrong in it.
-        reason: String,
-    },
 }
 
 /// `Err(NonFiniteVertex)` for the first vertex of `points` (line `line`) that is NaN or
@@ -199,24 +161,5 @@ pub(crate) fn check_finite(line: usize, points: &[embroider_core::Point]) -> Res
             y: points[index].y,
         }),
         None => Ok(()),
-    }
-}
-
-/// `1.5 GiB`, `300 MiB`.
-fn gib(bytes: f64) -> String {
-    let g = bytes / f64::from(1u32 << 30);
-    if g >= 1.0 {
-        format!("{g:.1} GiB")
-    } else {
-        format!("{:.0} MiB", bytes / f64::from(1u32 << 20))
-    }
-}
-
-/// `about 3.1 M stitches`, `about 73000 stitches`.
-fn stitch_count(n: f64) -> String {
-    if n >= 1e6 {
-        format!("about {:.1} M stitches", n / 1e6)
-    } else {
-        format!("about {} stitches", (n / 1000.0).round() as u64 * 1000)
     }
 }

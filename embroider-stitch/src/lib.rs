@@ -5,9 +5,8 @@
 //! appending layers to a design ([`add_layer`]); the [`Design`] model (threads, colour
 //! blocks and stitch records in design millimetres, y down) and the machine formats that
 //! read and write it: Tajima DST, Melco EXP, Brother PES (version 6 with its thread list, and its PEC block) and
-//! Janome JEF; SVG and PNG previews ([`render_svg`], [`render_png`]). The
-//! whole-design pipeline ([`convert`]) ties them together and measures the result in a
-//! quality [`Report`].
+//! Janome JEF; SVG and PNG previews ([`render_svg`], [`render_png`]). The whole-design
+//! pipeline that ties them to the other crates is `embroider_cli::convert`.
 //!
 //! ```
 //! use embroider_stitch::{Design, Format};
@@ -32,8 +31,6 @@ mod design;
 mod error;
 mod formats;
 mod join;
-mod metrics;
-mod pipeline;
 mod plan;
 mod preview;
 
@@ -49,16 +46,6 @@ pub use formats::{
 pub use join::{
     ACROSS_FACTOR, ACROSS_WEIGHT, JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, admissible,
     join_lines, join_lines_with,
-};
-pub use metrics::{
-    CountsReport, HISTOGRAM_BIN_MM, HISTOGRAM_BINS, LONG_STITCH_MM, LayerReport, LayerTimings,
-    RegionReport, Report, SHORT_STITCH_MM, Stats, StitchHistogram, ThreadReport, Timings,
-    density_error, direction_error,
-};
-pub use pipeline::{
-    BYTES_PER_AREA_CELL, BYTES_PER_GRID_CELL, DEFAULT_PALETTE, DEFAULT_TRADE_OFF, MAX_CONNECTOR_MM,
-    MEMORY_BUDGET_BYTES, Palette, PipelineOutput, PipelineParams, Progress, SewingOrder,
-    WorkEstimate, convert, demo_document, estimate_work,
 };
 pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
 pub use preview::{

@@ -1,11 +1,10 @@
 //! End to end: a generated two-region design through [`convert`], written as DST and read
 //! back with our reader.
 
+use embroider_cli::{Palette, PipelineParams, SewingOrder, convert, demo_document};
 use embroider_core::pt;
 use embroider_fields::LabelmeDocument;
-use embroider_stitch::{
-    Command, Design, Format, Palette, PipelineParams, SewingOrder, convert, demo_document,
-};
+use embroider_stitch::{Command, Design, Format};
 use image::{ImageEncoder, Rgb, RgbImage};
 
 /// Lengths between consecutive `Stitch` records.

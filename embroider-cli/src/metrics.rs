@@ -10,7 +10,7 @@
 use embroider_core::{DensityEdge, DirectionField, Point};
 use serde::Serialize;
 
-use crate::{Command, Design};
+use embroider_stitch::{Command, Design};
 
 /// Stitches shorter than this, in mm, break the thread and nest (see `docs/stitching.md`).
 pub const SHORT_STITCH_MM: f64 = 0.3;

@@ -21,21 +21,22 @@ use embroider_color::{
 };
 use embroider_core::{
     DensityField, DirectionField, EngineParams, Point, Region, RegularizeParams, Regularizer,
-    Rotated, Weights, pt, require_positive, require_range, streamlines,
+    Rotated, Weights, require_positive, require_range, streamlines,
 };
 use embroider_fields::{
     DesignOptions, DesignRegion, ImageSource, LabelmeDesign, LabelmeDocument, PixelTransform,
     RasterDensity, StrokeField, StrokeFieldParams,
 };
-use image::ImageEncoder as _;
 use rayon::prelude::*;
 
+use embroider_stitch::{
+    Design, JoinEdgeKind, JoinParams, LayerParams, PlanParams, add_layer, join_lines, plan_stitches,
+};
+
+use crate::Error;
 use crate::metrics::{
     CountsReport, LayerReport, LayerTimings, RegionReport, Report, StitchHistogram, ThreadReport,
     Timings, density_error, direction_error_runs,
-};
-use crate::{
-    Design, Error, JoinParams, LayerParams, PlanParams, add_layer, join_lines, plan_stitches,
 };
 
 /// The built-in chart [`Palette::default`] names: the one that gave the lowest predicted
@@ -320,13 +321,13 @@ pub enum Progress {
 /// The result of [`convert`].
 #[derive(Debug, Clone)]
 pub struct PipelineOutput {
-    /// The design, centred on the origin, ready for [`crate::Format::write`].
+    /// The design, centred on the origin, ready for [`Format::write`](embroider_stitch::Format::write).
     pub design: Design,
     /// The quality report.
     pub report: Report,
     /// Every layer's connectors (the hops between neighbouring lines, section 3.5), as
     /// segments in the design's coordinates (centred like it), in sewing order: for
-    /// [`crate::render_svg_with_connectors`].
+    /// [`render_svg_with_connectors`](embroider_stitch::render_svg_with_connectors).
     pub connectors: Vec<[Point; 2]>,
 }
 
@@ -812,7 +813,7 @@ where
     let connectors = joined
         .tree
         .iter()
-        .filter(|e| e.kind != crate::JoinEdgeKind::Line)
+        .filter(|e| e.kind != JoinEdgeKind::Line)
         .map(|e| [flat[e.a as usize], flat[e.b as usize]])
         .collect();
     Ok(LayerWork {
@@ -920,61 +921,10 @@ fn design_warnings(design: &LabelmeDesign, image: &RgbImage) -> Vec<String> {
     out
 }
 
-/// A built-in two-region design for demos and tests: a 240 x 160 px image (a leaf shaded
-/// from dark to light green along its axis, and a disc shaded from white at the centre to
-/// red at the rim, on white) embedded as `imageData` with `imagePath` `demo.png`, the two
-/// outlines and direction strokes (along the leaf; round the disc).
-pub fn demo_document() -> Result<LabelmeDocument, Error> {
-    let (w, h) = (240u32, 160u32);
-    let leaf_c = pt(75.0, 80.0);
-    let (leaf_a, leaf_b) = (62.0, 34.0);
-    let disc_c = pt(180.0, 80.0);
-    let disc_r = 50.0;
-    let img = RgbImage::from_fn(w, h, |x, y| {
-        let p = pt(f64::from(x) + 0.5, f64::from(y) + 0.5);
-        let lerp = |a: [f64; 3], b: [f64; 3], t: f64| {
-            let t = t.clamp(0.0, 1.0);
-            image::Rgb([0, 1, 2].map(|k| (a[k] + (b[k] - a[k]) * t).round() as u8))
-        };
-        let (dx, dy) = ((p.x - leaf_c.x) / leaf_a, (p.y - leaf_c.y) / leaf_b);
-        if dx * dx + dy * dy <= 1.0 {
-            return lerp([20.0, 90.0, 40.0], [190.0, 230.0, 150.0], (dx + 1.0) / 2.0);
-        }
-        let d = (p - disc_c).norm() / disc_r;
-        if d <= 1.0 {
-            return lerp([250.0, 240.0, 235.0], [200.0, 30.0, 40.0], d);
-        }
-        image::Rgb([255, 255, 255])
-    });
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(img.as_raw(), w, h, image::ExtendedColorType::Rgb8)
-        .map_err(|e| Error::Image(e.to_string()))?;
-    let n = 48;
-    let ring = |c: Point, a: f64, b: f64| {
-        (0..n).map(move |k| {
-            let th = std::f64::consts::TAU * k as f64 / n as f64;
-            pt(c.x + a * th.cos(), c.y + b * th.sin())
-        })
-    };
-    Ok(LabelmeDocument::builder()
-        .image_path("demo.png")
-        .image_data(&png)
-        .image_size(w, h)
-        .region(1, ring(leaf_c, leaf_a - 1.0, leaf_b - 1.0))
-        .line(1, pt(20.0, 84.0), pt(130.0, 76.0))
-        .region(2, ring(disc_c, disc_r - 1.0, disc_r - 1.0))
-        .line(2, pt(150.0, 45.0), pt(210.0, 45.0))
-        .line(2, pt(215.0, 80.0), pt(215.0, 82.0))
-        .line(2, pt(210.0, 115.0), pt(150.0, 115.0))
-        .line(2, pt(145.0, 80.0), pt(145.0, 78.0))
-        .build()
-        .with_source_name("demo.json"))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::demo_document;
 
     #[test]
     fn params_reject_absurd_values() {

@@ -269,7 +269,7 @@ def main():
     ap.add_argument("design")
     ap.add_argument("image")
     ap.add_argument("--size-mm", type=float, required=True)
-    ap.add_argument("--palette", default="brother", help="CSV or .gpl file, a built-in chart name (brother, janome, isacord, ...: the CSV in embroider-color/src/data), or exact")
+    ap.add_argument("--palette", default="brother", help="CSV or .gpl file, a built-in chart name (brother, janome, isacord, ...: the CSV in embroider-core/src/data), or exact")
     ap.add_argument("--blur-mm", type=float, default=1.0)
     ap.add_argument("--erode-mm", type=float, default=1.0)
     ap.add_argument("--samples", type=int, default=3000, help="pixels per region (default 3000)")

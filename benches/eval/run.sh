@@ -24,7 +24,7 @@ SCORE_DIR=$SHARED/tools
 export SCORE_DIR PYTHONDONTWRITEBYTECODE=1
 FLOOR_CACHE=${FLOOR_CACHE-${TMPDIR:-/tmp}/embroider-eval-floor}
 ONLY=${ONLY:-feather eagle ramp bands arc wave vortex}
-DATA=$ROOT/embroider-color/src/data
+DATA=$ROOT/embroider-core/src/data
 
 [ -x "$EMBROIDER" ] || { echo "run.sh: no binary at $EMBROIDER (cargo build --release, or set EMBROIDER)" >&2; exit 2; }
 [ -f "$SCORE_DIR/score.py" ] || { echo "run.sh: no score.py under $SCORE_DIR (set SHARED)" >&2; exit 2; }

@@ -16,8 +16,8 @@
 use std::time::Instant;
 
 use embroider_color::{
-    BudgetParams, Catalogue, LookParams, Prediction, RegionLook, RgbImage, ThreadSource,
-    ToneParams, choose_threads, decode_image_named,
+    BudgetParams, Catalogue, LookParams, Prediction, RegionLook, RgbImage, ThreadColor as _,
+    ThreadSource, ToneParams, choose_threads, decode_image_named,
 };
 use embroider_core::{
     DensityField, DirectionField, EngineParams, Point, Region, RegularizeParams, Regularizer,

@@ -24,6 +24,7 @@ use crate::error::Error;
 use crate::look::{Menu, PreparedPalette, RegionLook};
 use crate::matching::{MatchParams, Matcher, best_pair_in};
 use crate::pca::RegionTone;
+use crate::threads::ThreadColor;
 use crate::threads::{Catalogue, Thread};
 use embroider_core::{require_positive, require_range};
 

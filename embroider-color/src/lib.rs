@@ -52,4 +52,4 @@ pub use mask::PixelMask;
 pub use matching::{MatchParams, Matcher, PairMatch, SingleMatch};
 pub use palettes::{read_csv, read_csv_path, read_gpl, read_gpl_path, read_palette_path};
 pub use pca::{RegionTone, ToneParams, ToneSpace, ToneStats, extract_tone, extract_tone_masked};
-pub use threads::{BUILTIN_CATALOGUES, Catalogue, Thread};
+pub use threads::{BUILTIN_CATALOGUES, Catalogue, Thread, ThreadColor};

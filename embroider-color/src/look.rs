@@ -25,6 +25,7 @@ use crate::mask::PixelMask;
 use crate::par::{self, BLOCK_ROWS};
 use crate::pca::{ToneParams, region_rgb, tone_row};
 use crate::threads::Catalogue;
+use crate::threads::ThreadColor;
 use embroider_core::{GridSpec, Region, ScalarGrid, pt, require_range};
 use image::RgbImage;
 

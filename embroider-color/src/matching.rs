@@ -16,6 +16,7 @@
 use crate::color::{Color, contrast_from_luminance};
 use crate::error::Error;
 use crate::threads::Catalogue;
+use crate::threads::ThreadColor;
 use embroider_core::require_range;
 use palette::color_difference::Ciede2000;
 use palette::{Lab, white_point::D65};

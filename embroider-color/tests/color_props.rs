@@ -2,7 +2,8 @@
 
 use embroider_color::{
     BudgetParams, Catalogue, Color, MatchParams, Matcher, RegionColors, RgbImage, Thread,
-    ThreadSource, ToneParams, assign_threads, contrast_ratio, delta_e2000, extract_tone,
+    ThreadColor, ThreadSource, ToneParams, assign_threads, contrast_ratio, delta_e2000,
+    extract_tone,
 };
 use embroider_core::{Point, Region, pt};
 use proptest::prelude::*;

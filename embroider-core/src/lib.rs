@@ -7,6 +7,15 @@
 //! embroider crate; fields are read through the [`DirectionField`] and [`DensityField`]
 //! traits, which closures implement.
 //!
+//! It also holds the vocabulary the other crates share: [`Thread`] and the thread
+//! [`Catalogue`]s with the built-in charts (the machine formats and the colour crate both
+//! name them).
+//!
+//! The default feature `engine` builds the triangulation, the sparse solver and the
+//! regulariser, with their dependencies (spade, faer, rayon, pulp). Without it the crate is
+//! the geometry vocabulary, the field traits, grids, threads and the streamline engine on
+//! nalgebra alone: what a reader or writer of machine files needs.
+//!
 //! Coordinates are design millimetres with y pointing down, as in the input image.
 //!
 //! ```
@@ -21,6 +30,7 @@
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 
 mod assign;
+#[cfg(feature = "engine")]
 mod cholesky;
 mod divergence;
 mod error;
@@ -28,11 +38,15 @@ mod field;
 mod geom;
 mod grid;
 mod region;
+#[cfg(feature = "engine")]
 mod regularize;
 mod sampling;
+#[cfg(feature = "engine")]
 mod sparse;
 mod streamlines;
+mod thread;
 mod trace;
+#[cfg(feature = "engine")]
 mod triangulate;
 
 pub use assign::{
@@ -47,12 +61,16 @@ pub use geom::{
 };
 pub use grid::{GridSpec, ScalarGrid, Stencil};
 pub use region::{OutlineHit, OutlinePoint, Region};
+#[cfg(feature = "engine")]
 pub use regularize::{
     DensityEdge, Energy, RegularizeParams, Regularized, Regularizer, TRADE_OFF_DECADES, Weights,
     regularize,
 };
 pub use sampling::{BoundarySamples, InteriorSamples, Leaf, sample_boundary, sample_interior};
+#[cfg(feature = "engine")]
 pub use sparse::{SpdSolver, SymmetricBuilder, adjacency, nested_dissection};
 pub use streamlines::{EngineParams, EngineStats, Streamline, Streamlines, streamlines};
+pub use thread::{BUILTIN_CATALOGUES, Catalogue, Thread};
 pub use trace::{EndReason, SourceKind, TraceParams, trace};
+#[cfg(feature = "engine")]
 pub use triangulate::{LineTriangulation, VertexRef, triangulate_lines};

@@ -515,7 +515,7 @@ mod tests {
 
 /// A sparse Cholesky factorisation `P A P^T = L L^T`: faer's approximate minimum degree
 /// ordering (or one given), faer's supernodal symbolic analysis and triangular solves, and
-/// our numeric phase ([`crate::cholesky`]), which factors independent subtrees on the rayon
+/// our numeric phase (`cholesky.rs`), which factors independent subtrees on the rayon
 /// pool's threads and gives the same bits for any number of them. The symbolic phase is
 /// kept, so a matrix with the same entries and new values is refactored without redoing it
 /// (the regulariser's slider, paper section 3.4).

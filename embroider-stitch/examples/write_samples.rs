@@ -12,9 +12,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use embroider_color::Thread;
-use embroider_core::pt;
-use embroider_stitch::{Design, Format};
+use embroider_stitch::{Design, Format, Thread, pt};
 
 /// Three colour blocks: a satin-like zigzag band, a running-stitch circle with one stitch
 /// long enough to be split by DST/EXP/JEF, and a small spiral; trims before long jumps, a

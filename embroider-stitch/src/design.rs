@@ -5,7 +5,7 @@
 //! millimetres, y down, and the machine starts at the origin `(0, 0)` (the hoop centre on most
 //! machines, see [`Design::centered`]).
 
-use embroider_color::Thread;
+use embroider_core::Thread;
 use embroider_core::{BBox, Point, Vector, pt};
 
 use crate::Error;

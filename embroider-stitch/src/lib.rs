@@ -9,8 +9,7 @@
 //! pipeline that ties them to the other crates is `embroider_cli::convert`.
 //!
 //! ```
-//! use embroider_stitch::{Design, Format};
-//! use embroider_core::pt;
+//! use embroider_stitch::{Design, Format, pt};
 //!
 //! let mut design = Design::default();
 //! design.jump_to(pt(-5.0, 0.0));
@@ -25,29 +24,39 @@
 //! assert_eq!(read.stitches, Format::Dst.quantize(&design)?.stitches);
 //! # Ok::<(), embroider_stitch::Error>(())
 //! ```
+//!
+//! A crate that only reads or writes machine files needs nothing else: [`Design`],
+//! [`Thread`], [`Catalogue`] and [`pt`] are here, and with `default-features = false` the
+//! build leaves out the joiner (feature `join`: the triangulation and the engine's solver
+//! in `embroider-core`) and the PNG preview (feature `preview`: the `image` crate).
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 
 mod design;
 mod error;
 mod formats;
+#[cfg(feature = "join")]
 mod join;
 mod plan;
+#[cfg(feature = "preview")]
 mod preview;
 
 pub use design::{
     ColorBlock, Command, CommandCounts, Design, MAX_COORDINATE_MM, Stitch, StitchLengths,
     placeholder_thread,
 };
+pub use embroider_core::{Catalogue, Point, Thread, pt};
 pub use error::Error;
 pub use formats::{
     Format, MAX_COLOR_CHANGES, MAX_FILE_BYTES, MAX_RECORDS, read_dst, read_exp, read_jef, read_pes,
     write_dst, write_exp, write_jef, write_pes,
 };
+#[cfg(feature = "join")]
 pub use join::{
     ACROSS_FACTOR, ACROSS_WEIGHT, JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, admissible,
     join_lines, join_lines_with,
 };
 pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
+#[cfg(feature = "preview")]
 pub use preview::{
     MAX_PREVIEW_PIXELS, PreviewParams, encode_png, render_compare, render_png, render_svg,
     render_svg_with_connectors, write_png,

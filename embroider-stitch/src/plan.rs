@@ -5,7 +5,7 @@
 //! chords that follow the path within a tolerance, needle points at sharp turns so the thread
 //! turns there, and lock stitches where the thread starts and ends.
 
-use embroider_color::Thread;
+use embroider_core::Thread;
 use embroider_core::{Point, require_positive, require_range};
 
 use crate::error::check_finite;
@@ -571,13 +571,13 @@ mod tests {
 
     #[test]
     fn layers_jump_trim_and_change_colour() {
-        let red = embroider_color::Thread {
+        let red = embroider_core::Thread {
             brand: "custom".into(),
             code: "1".into(),
             name: "red".into(),
             rgb: [200, 0, 0],
         };
-        let blue = embroider_color::Thread {
+        let blue = embroider_core::Thread {
             rgb: [0, 0, 200],
             name: "blue".into(),
             ..red.clone()

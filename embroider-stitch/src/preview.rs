@@ -157,7 +157,7 @@ pub fn render_svg(design: &Design, params: &PreviewParams, w: impl Write) -> Res
 }
 
 /// [`render_svg`], with `connectors` (segments in the design's coordinates, such as
-/// [`crate::PipelineOutput::connectors`]) drawn over the stitches in their own group,
+/// `embroider_cli::PipelineOutput::connectors`) drawn over the stitches in their own group,
 /// `<g id="connectors">`, a thin magenta line each, so a viewer can show or hide them
 /// (issue 13). No group without connectors.
 pub fn render_svg_with_connectors(

@@ -3,9 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use embroider_color::{Catalogue, Thread};
-use embroider_core::pt;
-use embroider_stitch::{Command, Design, Error, Format};
+use embroider_stitch::{Catalogue, Command, Design, Error, Format, Thread, pt};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 

@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use embroider_color::Thread;
+use embroider_core::Thread;
 use embroider_core::{Point, Region, pt, triangulate_lines};
 use embroider_stitch::{
     Command, Design, Format, JoinEdgeKind, JoinParams, JoinedPath, LayerParams, PlanParams,

@@ -11,7 +11,7 @@
 
 use std::io::{Read, Write};
 
-use embroider_color::Thread;
+use embroider_core::Thread;
 
 use super::{Builder, CHUNK, Op, Spec, flush_full, label, machine, read_all};
 use crate::Error;

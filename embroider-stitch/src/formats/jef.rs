@@ -14,7 +14,7 @@
 
 use std::io::{Read, Write};
 
-use embroider_color::Catalogue;
+use embroider_core::Catalogue;
 
 use super::{
     Builder, CHUNK, MAX_COLOR_CHANGES, Op, Spec, chart_thread, flush_full, get_u32, machine,
@@ -215,7 +215,7 @@ pub fn read_jef(r: impl Read) -> Result<Design, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use embroider_color::Thread;
+    use embroider_core::Thread;
     use embroider_core::pt;
 
     #[test]

@@ -16,7 +16,7 @@
 use std::io::{Read, Write};
 use std::path::Path;
 
-use embroider_color::{Catalogue, Thread};
+use embroider_core::{Catalogue, Thread};
 
 use crate::Error;
 use crate::design::{Command, Design, MAX_COORDINATE_MM, Stitch, placeholder_thread};

@@ -51,7 +51,7 @@
 
 use std::io::{Read, Write};
 
-use embroider_color::{Catalogue, Thread};
+use embroider_core::{Catalogue, Thread};
 
 use super::{
     Builder, MAX_COLOR_CHANGES, Machine, Op, Spec, chart_thread, get_u32, label, machine,

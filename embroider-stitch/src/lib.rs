@@ -5,13 +5,11 @@
 //! appending layers to a design ([`add_layer`]); the [`Design`] model (threads, colour
 //! blocks and stitch records in design millimetres, y down) and the machine formats that
 //! read and write it: Tajima DST, Melco EXP, Brother PES (version 6 with its thread list, and its PEC block) and
-//! Janome JEF; SVG and PNG previews ([`render_svg`], [`render_png`]). The
-//! whole-design pipeline ([`convert`]) ties them together and measures the result in a
-//! quality [`Report`].
+//! Janome JEF; SVG and PNG previews ([`render_svg`], [`render_png`]). The whole-design
+//! pipeline that ties them to the other crates is `embroider_cli::convert`.
 //!
 //! ```
-//! use embroider_stitch::{Design, Format};
-//! use embroider_core::pt;
+//! use embroider_stitch::{Design, Format, pt};
 //!
 //! let mut design = Design::default();
 //! design.jump_to(pt(-5.0, 0.0));
@@ -26,41 +24,39 @@
 //! assert_eq!(read.stitches, Format::Dst.quantize(&design)?.stitches);
 //! # Ok::<(), embroider_stitch::Error>(())
 //! ```
+//!
+//! A crate that only reads or writes machine files needs nothing else: [`Design`],
+//! [`Thread`], [`Catalogue`] and [`pt`] are here, and with `default-features = false` the
+//! build leaves out the joiner (feature `join`: the triangulation and the engine's solver
+//! in `embroider-core`) and the PNG preview (feature `preview`: the `image` crate).
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 
 mod design;
 mod error;
 mod formats;
+#[cfg(feature = "join")]
 mod join;
-mod metrics;
-mod pipeline;
 mod plan;
+#[cfg(feature = "preview")]
 mod preview;
 
 pub use design::{
     ColorBlock, Command, CommandCounts, Design, MAX_COORDINATE_MM, Stitch, StitchLengths,
     placeholder_thread,
 };
+pub use embroider_core::{Catalogue, Point, Thread, pt};
 pub use error::Error;
 pub use formats::{
     Format, MAX_COLOR_CHANGES, MAX_FILE_BYTES, MAX_RECORDS, read_dst, read_exp, read_jef, read_pes,
     write_dst, write_exp, write_jef, write_pes,
 };
+#[cfg(feature = "join")]
 pub use join::{
     ACROSS_FACTOR, ACROSS_WEIGHT, JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, admissible,
     join_lines, join_lines_with,
 };
-pub use metrics::{
-    CountsReport, HISTOGRAM_BIN_MM, HISTOGRAM_BINS, LONG_STITCH_MM, LayerReport, LayerTimings,
-    RegionReport, Report, SHORT_STITCH_MM, Stats, StitchHistogram, ThreadReport, Timings,
-    density_error, direction_error,
-};
-pub use pipeline::{
-    BYTES_PER_AREA_CELL, BYTES_PER_GRID_CELL, DEFAULT_PALETTE, DEFAULT_TRADE_OFF, MAX_CONNECTOR_MM,
-    MEMORY_BUDGET_BYTES, Palette, PipelineOutput, PipelineParams, Progress, SewingOrder,
-    WorkEstimate, convert, demo_document, estimate_work,
-};
 pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
+#[cfg(feature = "preview")]
 pub use preview::{
     MAX_PREVIEW_PIXELS, PreviewParams, encode_png, render_compare, render_png, render_svg,
     render_svg_with_connectors, write_png,

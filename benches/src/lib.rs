@@ -178,7 +178,7 @@ pub fn regularizer_instance(vertices: usize, seed: u64) -> (Region, Vec<Vec<Poin
     (region, lines)
 }
 
-/// The outline of a comb (issue 12) in a `size` x `size` px image: `teeth` sawtooth teeth
+/// The outline of a comb in a `size` x `size` px image: `teeth` sawtooth teeth
 /// from y = `size` / 2 up to y = 0, each `size / teeth` px wide at the base, over a solid
 /// spine down to y = `size`; `2 teeth + 3` vertices. The same shape as
 /// `benches/scripts/comb.py`.
@@ -195,7 +195,7 @@ pub fn comb_outline(teeth: usize, size: f64) -> Vec<Point> {
 
 /// A Labelme document with one comb region `region-1` ([`comb_outline`], 400 px), a
 /// horizontal stroke `direction-1` across its spine and an embedded 400 x 400 px gradient
-/// image: the design whose joining was quadratic in the teeth (issue 12).
+/// image: the design whose joining was once quadratic in the teeth.
 pub fn comb_document(teeth: usize) -> embroider_fields::LabelmeDocument {
     use image::ImageEncoder as _;
     let n = 400u32;

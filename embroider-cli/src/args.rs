@@ -75,7 +75,7 @@ pub struct ConvertArgs {
     #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
     pub size_mm: f64,
     /// Thread width, in mm (background line spacing).
-    #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = embroider_core::DEFAULT_THREAD_WIDTH_MM, allow_negative_numbers = true)]
     pub thread_mm: f64,
     /// Regulariser slider, 0 (direction) to 1 (density); default 0.5 (the paper's weights are
     /// 1/6).

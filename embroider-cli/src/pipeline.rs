@@ -1,4 +1,4 @@
-//! The whole-design pipeline (issue 7): a Labelme document and its image in, a [`Design`]
+//! The whole-design pipeline: a Labelme document and its image in, a [`Design`]
 //! and its quality [`Report`] out.
 //!
 //! Per region (paper section 4.3): the tone and the two colours `s1`, `s2` from the image;
@@ -121,8 +121,8 @@ pub const DEFAULT_TRADE_OFF: f64 = 0.5;
 /// The memory [`convert`] may expect to need, in bytes: 1 GiB, the default of
 /// [`PipelineParams::memory_budget_bytes`]. A design whose [`WorkEstimate`] is larger is
 /// refused before any work ([`Error::TooMuchWork`]) instead of running for minutes and
-/// aborting when an allocation fails (issue 12: the feather at `--size-mm 2000` needed
-/// 8.9 GiB and 363 s). At 1 GiB the feather can be sewn up to about 600 mm at the default
+/// aborting when an allocation fails (the feather at `--size-mm 2000` needed 8.9 GiB and
+/// 363 s before this check). At 1 GiB the feather can be sewn up to about 600 mm at the default
 /// 0.4 mm thread, beyond the largest machine hoops (about 400 mm), and down to about 0.065 mm
 /// thread at 100 mm; the measured peaks are in `docs/benchmarks.md`.
 pub const MEMORY_BUDGET_BYTES: u64 = 1 << 30;
@@ -189,8 +189,9 @@ pub struct PipelineParams {
     /// convention); allowed 1 to 2000 mm.
     pub size_mm: f64,
     /// Thread width `b`, in mm: the background's line spacing and the scale of the
-    /// foreground's density `alpha = t / b`. Default: 0.4 mm (paper §4.4); allowed 0.05 to
-    /// 5 mm.
+    /// foreground's density `alpha = t / b`. Default:
+    /// [`embroider_core::DEFAULT_THREAD_WIDTH_MM`], 0.4 mm (industry practice and the
+    /// authors' prototype; the paper leaves it a parameter); allowed 0.05 to 5 mm.
     pub thread_mm: f64,
     /// The regulariser's slider (paper §3.4, Figure 7), 0 favouring direction, 1 density.
     /// Default: [`DEFAULT_TRADE_OFF`], 1/2 (`w_den / w_dir = 1000`, Figure 7's second
@@ -202,7 +203,7 @@ pub struct PipelineParams {
     /// Most distinct threads in the design. Default: 10 (paper §3: machines load about 10).
     pub max_threads: usize,
     /// Angle between the background's lines and the direction field, in degrees.
-    /// Default: 90 degrees (issue 7: the background runs across the foreground).
+    /// Default: 90 degrees (the background runs across the foreground).
     pub background_angle_deg: f64,
     /// Sewing order. Default: [`SewingOrder::Auto`].
     pub order: SewingOrder,
@@ -243,7 +244,7 @@ impl Default for PipelineParams {
     fn default() -> PipelineParams {
         PipelineParams {
             size_mm: 100.0,
-            thread_mm: 0.4,
+            thread_mm: embroider_core::DEFAULT_THREAD_WIDTH_MM,
             trade_off: DEFAULT_TRADE_OFF,
             palette: Palette::default(),
             max_threads: 10,
@@ -983,7 +984,7 @@ mod tests {
         assert_eq!(a.design, b.design);
     }
 
-    /// Issue 12: the estimate grows as size^2 and 1 / b^2, and a design above the budget is
+    /// The estimate grows as size^2 and 1 / b^2, and a design above the budget is
     /// refused with the estimate in the message.
     #[test]
     fn work_above_the_budget_is_refused() {

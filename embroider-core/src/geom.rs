@@ -8,6 +8,11 @@ pub type Point = Point2<f64>;
 /// A displacement or direction in design millimetres.
 pub type Vector = Vector2<f64>;
 
+/// The default thread width `b`, in mm: 0.4 mm, the usual width of a 40-weight embroidery
+/// thread and the value of the authors' prototype (the paper leaves `b` a parameter). The
+/// one default every crate's options use (engine, regulariser, pipeline, previews).
+pub const DEFAULT_THREAD_WIDTH_MM: f64 = 0.4;
+
 /// Shorthand for [`Point::new`].
 #[inline]
 pub fn pt(x: f64, y: f64) -> Point {

@@ -56,8 +56,8 @@ pub use divergence::{Divergence, MAX_GRID_NODES};
 pub use error::{Error, require_positive, require_range};
 pub use field::{DensityField, DirectionField, Rotated};
 pub use geom::{
-    BBox, Point, Polyline, PolylineProjection, Vector, closest_on_segment, cross, orient, perp, pt,
-    segment_intersection,
+    BBox, DEFAULT_THREAD_WIDTH_MM, Point, Polyline, PolylineProjection, Vector, closest_on_segment,
+    cross, orient, perp, pt, segment_intersection,
 };
 pub use grid::{GridSpec, ScalarGrid, Stencil};
 pub use region::{OutlineHit, OutlinePoint, Region};

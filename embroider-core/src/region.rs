@@ -212,7 +212,7 @@ impl Region {
     /// (from the row parities of [`EdgeGrid::build`]), toggled by every edge that crosses the
     /// path from the centre vertically to `p`'s height, then horizontally to `p`. Both legs
     /// lie in the cell, so only its edges count: a row crossed by many edges (the teeth of a
-    /// comb, issue 12) no longer makes each query scan them all.
+    /// comb) no longer makes each query scan them all.
     fn cell_parity(&self, c: usize, p: Point) -> bool {
         let g = &self.grid;
         let cx = g.origin.x + ((c % g.nx) as f64 + 0.5) * g.cell;
@@ -806,7 +806,7 @@ mod tests {
         );
     }
 
-    /// A comb (issue 12): the cell-local parity agrees with the row crossing count at points
+    /// A comb: the cell-local parity agrees with the row crossing count at points
     /// spread over teeth, gaps and spine.
     #[test]
     fn cell_parity_matches_the_row_parity_on_a_comb() {

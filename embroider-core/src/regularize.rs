@@ -95,7 +95,8 @@ impl Weights {
 /// Settings of the regulariser.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RegularizeParams {
-    /// Thread width `b` in mm: displacements are measured in it. Default: 0.4 mm.
+    /// Thread width `b` in mm: displacements are measured in it. Default:
+    /// [`crate::DEFAULT_THREAD_WIDTH_MM`], 0.4 mm.
     pub thread_width_mm: f64,
     /// Vertex spacing `l` the lines are resampled to; `None` means `b`. Default: `None`
     /// (as the authors' prototype).
@@ -122,7 +123,7 @@ pub struct RegularizeParams {
 impl Default for RegularizeParams {
     fn default() -> Self {
         RegularizeParams {
-            thread_width_mm: 0.4,
+            thread_width_mm: crate::DEFAULT_THREAD_WIDTH_MM,
             vertex_spacing_mm: None,
             weights: Weights::default(),
             direction_unit_rad: 0.01,

@@ -14,8 +14,9 @@ use crate::trace::{EndReason, SourceKind, TraceParams, trace};
 /// design gives the same pattern at any physical size.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EngineParams {
-    /// Thread width `b` in mm; sets the scale of the defaults below. Default: 0.4 mm (paper
-    /// §4.4, the width the authors sewed with).
+    /// Thread width `b` in mm; sets the scale of the defaults below. Default:
+    /// [`crate::DEFAULT_THREAD_WIDTH_MM`], 0.4 mm (industry practice and the authors'
+    /// prototype; the paper leaves it a parameter).
     pub thread_width_mm: f64,
     /// Divergence grid spacing; `None` means one thread width. Default: `None`.
     pub grid_spacing_mm: Option<f64>,
@@ -30,7 +31,7 @@ pub struct EngineParams {
 impl Default for EngineParams {
     fn default() -> Self {
         EngineParams {
-            thread_width_mm: 0.4,
+            thread_width_mm: crate::DEFAULT_THREAD_WIDTH_MM,
             grid_spacing_mm: None,
             step_mm: None,
             max_length_mm: None,

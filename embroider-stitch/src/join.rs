@@ -41,17 +41,17 @@ pub struct JoinParams {
     /// `w = |e| (1 + k sin^2 theta) / alpha(m)`, `theta` the angle between the connector and
     /// the lines' tangents at its two ends (mean of the two `sin^2`). A hop along the lines
     /// (the end of one line to the start of the next, or a shallow one into a neighbour)
-    /// hides among the stitches; one across them is what shows (issue 13). With `k > 3` a
+    /// hides among the stitches; one across them is what shows. With `k > 3` a
     /// shallow hop of about `asin(1 / sqrt(k))` costs less than the perpendicular one between
     /// the same parallel lines. 0 is the paper's cost. Default: [`ACROSS_WEIGHT`].
     pub across_weight: f64,
     /// Whether the walk ends at the far end of the route holding the most connector length,
     /// sewing that route once instead of out and back (a tree's edges can be sewn once only
-    /// on the route from the walk's start to its end; issue 13). Without an `entry` the
+    /// on the route from the walk's start to its end). Without an `entry` the
     /// walk starts at one end of the tree's longest such route, otherwise at the entry.
     /// `false` is the paper's closed walk. Default: `true`.
     pub single_route: bool,
-    /// How much more a connector across the lines costs than one along them (issue 13):
+    /// How much more a connector across the lines costs than one along them:
     /// the triangulation's cross edges cost `across_factor |e| / alpha(m)`, the connectors
     /// from a line's end forward along it (see `along_cone_deg`), which the triangulation
     /// rarely offers, `|e| / alpha(m)`. 1 is the paper's cost with no extra candidates.
@@ -368,7 +368,7 @@ where
     Ok(path)
 }
 
-/// Connectors along the lines (issue 13), candidates the triangulation does not offer: from
+/// Connectors along the lines, candidates the triangulation does not offer: from
 /// each end of each line, forward within [`JoinParams::along_cone_deg`] of the line's last
 /// segment and [`JoinParams::along_reach_mm`], to the nearest vertex of each of the
 /// [`ALONG_LINES`] nearest other lines there, when admissible; cost `|e| / alpha(m)` (the
@@ -698,7 +698,7 @@ fn bridge_components(
 /// outside the largest component. What is left, usually nothing, goes to the exhaustive
 /// search of [`bridge_components`], which runs once per component over up to
 /// `max_bridge_candidates` pairs: a comb-shaped region, whose teeth the triangulation's
-/// admissible connectors do not reach, made that quadratic in the teeth (issue 12).
+/// admissible connectors do not reach, made that quadratic in the teeth.
 fn near_bridges(
     region: &Region,
     pos: &[Point],
@@ -862,7 +862,7 @@ const NEAR_BRIDGE_VISIBLE_PASS: usize = 3;
 /// Depth-first walk of the spanning forest from `root`. Every tree edge is traversed out
 /// and back (paper section 3.5) except those on the route from the root to the walk's end,
 /// which are sewn once: the end is the vertex whose route from the root holds the most
-/// connector length (issue 13: a connector sewn once shows half as much), and at each vertex
+/// connector length (a connector sewn once shows half as much), and at each vertex
 /// of that route the excursions come first and the step along the route last. Elsewhere the
 /// next vertex of the same line comes first, so the outward pass sews each line in one run
 /// and the excursions to neighbouring lines happen on the way back. Components the forest

@@ -35,7 +35,7 @@ pub fn demo_document() -> Result<LabelmeDocument, Error> {
     let mut png = Vec::new();
     image::codecs::png::PngEncoder::new(&mut png)
         .write_image(img.as_raw(), w, h, image::ExtendedColorType::Rgb8)
-        .map_err(|e| Error::Image(e.to_string()))?;
+        .map_err(Error::Png)?;
     let n = 48;
     let ring = |c: Point, a: f64, b: f64| {
         (0..n).map(move |k| {

@@ -16,19 +16,41 @@ pub enum Error {
     Stitch(#[from] embroider_stitch::Error),
     /// Encoding the demo's image failed.
     #[error("png encoding failed: {0}")]
-    Image(String),
+    Png(#[source] image::ImageError),
     /// A Labelme document could not be read or turned into a design (the message names the
     /// file and the shape).
     #[error(transparent)]
     Fields(#[from] embroider_fields::Error),
-    /// The design as a whole could not be converted: invalid parameters, an undecodable
-    /// image, a thread budget that cannot be met.
-    #[error("{source_name}: {reason}")]
-    Input {
+    /// The parameters are invalid ([`crate::PipelineParams::validate`]'s error, with the
+    /// document it was given for).
+    #[error("{source_name}: {source}")]
+    Params {
         /// The document.
         source_name: String,
         /// What is wrong.
-        reason: String,
+        source: Box<Error>,
+    },
+    /// A built-in palette name that does not exist.
+    #[error("{name}: unknown palette (built in: {})", embroider_color::BUILTIN_CATALOGUES.join(", "))]
+    UnknownPalette {
+        /// The name given.
+        name: String,
+    },
+    /// The design's image could not be decoded.
+    #[error("{source_name}: {source}")]
+    Image {
+        /// The document.
+        source_name: String,
+        /// The decoder's error (it names the image).
+        source: embroider_color::Error,
+    },
+    /// The threads could not be chosen (a budget that cannot hold the regions, say).
+    #[error("{source_name}: threads: {source}")]
+    Threads {
+        /// The document.
+        source_name: String,
+        /// Why.
+        source: embroider_color::Error,
     },
     /// The design would need more memory than the budget
     /// ([`crate::PipelineParams::memory_budget_bytes`]); refused before any work.
@@ -47,14 +69,47 @@ pub enum Error {
         budget_bytes: u64,
     },
     /// One region could not be converted.
-    #[error("{source_name}: {label}: {reason}")]
+    #[error("{source_name}: {label}: {source}")]
     Region {
         /// The document.
         source_name: String,
         /// The region's label (`region-N`).
         label: String,
-        /// The stage and what went wrong in it.
-        reason: String,
+        /// The stage that failed and its error.
+        source: RegionError,
+    },
+    /// A bug: a region worker panicked.
+    #[error("{source_name}: internal error: a region worker panicked")]
+    Panicked {
+        /// The document.
+        source_name: String,
+    },
+}
+
+/// The stage of one region's conversion that failed, with the failing crate's error, so a
+/// caller can match it (`RegionError::Colors(embroider_color::Error::EmptyMask { .. })`).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RegionError {
+    /// The outline, converted to image pixels, is not a valid region.
+    #[error("outline in pixels: {0}")]
+    Outline(#[source] embroider_core::Error),
+    /// Colour extraction (`embroider-color`).
+    #[error("colours: {0}")]
+    Colors(#[source] embroider_color::Error),
+    /// The direction field from the strokes (`embroider-fields`).
+    #[error("direction field: {0}")]
+    Field(#[source] embroider_fields::Error),
+    /// The foreground's density from the tone (`embroider-fields`).
+    #[error("density: {0}")]
+    Density(#[source] embroider_fields::Error),
+    /// A layer's engine, regulariser, joining or planning.
+    #[error("{layer} layer: {source}")]
+    Layer {
+        /// "background" or "foreground".
+        layer: &'static str,
+        /// What failed.
+        source: Box<Error>,
     },
 }
 

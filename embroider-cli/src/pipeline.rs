@@ -33,11 +33,11 @@ use embroider_stitch::{
     Design, JoinEdgeKind, JoinParams, LayerParams, PlanParams, add_layer, join_lines, plan_stitches,
 };
 
-use crate::Error;
 use crate::metrics::{
     CountsReport, LayerReport, LayerTimings, RegionReport, Report, StitchHistogram, ThreadReport,
     Timings, density_error, direction_error_runs,
 };
+use crate::{Error, RegionError};
 
 /// The built-in chart [`Palette::default`] names: the one that gave the lowest predicted
 /// colour error on the test designs (table in `docs/color.md`).
@@ -67,17 +67,9 @@ impl Palette {
     /// error naming the known ones.
     pub fn catalogue(&self) -> Result<Option<Catalogue>, Error> {
         match self {
-            Palette::Builtin(name) => {
-                Catalogue::builtin(name)
-                    .map(Some)
-                    .ok_or_else(|| Error::Input {
-                        source_name: name.clone(),
-                        reason: format!(
-                            "unknown palette (built in: {})",
-                            embroider_color::BUILTIN_CATALOGUES.join(", ")
-                        ),
-                    })
-            }
+            Palette::Builtin(name) => Catalogue::builtin(name)
+                .map(Some)
+                .ok_or_else(|| Error::UnknownPalette { name: name.clone() }),
             Palette::Exact => Ok(None),
             Palette::Custom(c) => Ok(Some(c.clone())),
         }
@@ -374,13 +366,15 @@ pub fn convert(
 ) -> Result<PipelineOutput, Error> {
     let start = Instant::now();
     let src = doc.source_name().to_owned();
-    params.validate().map_err(|e| Error::Input {
+    params.validate().map_err(|e| Error::Params {
         source_name: src.clone(),
-        reason: e.to_string(),
+        source: Box::new(e),
     })?;
     let design = doc.to_design(&DesignOptions {
         size_mm: params.size_mm,
     })?;
+    // The palette before any work: a misspelt name or a bad file fails at once.
+    let catalogue = params.palette.catalogue()?;
     let work = estimate_work(&design, params);
     if work.bytes > params.memory_budget_bytes as f64 {
         return Err(Error::TooMuchWork {
@@ -395,9 +389,9 @@ pub fn convert(
         ImageSource::File(p) => p.display().to_string(),
         _ => "imageData".to_owned(),
     };
-    let image = decode_image_named(&bytes, &what).map_err(|e| Error::Input {
+    let image = decode_image_named(&bytes, &what).map_err(|source| Error::Image {
         source_name: src.clone(),
-        reason: e.to_string(),
+        source,
     })?;
     drop(bytes);
     let warnings = design_warnings(&design, &image);
@@ -406,10 +400,10 @@ pub fn convert(
     progress(Progress::Started { regions: total });
 
     let t = Instant::now();
-    let region_error = |r: &DesignRegion, reason: String| Error::Region {
+    let region_error = |r: &DesignRegion, source: RegionError| Error::Region {
         source_name: src.clone(),
         label: r.label.clone(),
-        reason,
+        source,
     };
     // Phase 1: colours, field and background layer of every region, in parallel.
     let prep: Vec<RegionPrep> = design
@@ -425,7 +419,6 @@ pub fn convert(
 
     // Phase 2: threads for all regions jointly, by their predicted look.
     let t = Instant::now();
-    let catalogue = params.palette.catalogue()?;
     let source = match &catalogue {
         Some(c) => ThreadSource::Catalogue(c),
         None => ThreadSource::Exact,
@@ -435,9 +428,9 @@ pub fn convert(
         ..BudgetParams::default()
     };
     let looks: Vec<RegionLook> = prep.iter().map(|p| p.look.clone()).collect();
-    let assignment = choose_threads(&looks, source, &budget).map_err(|e| Error::Input {
+    let assignment = choose_threads(&looks, source, &budget).map_err(|source| Error::Threads {
         source_name: src.clone(),
-        reason: format!("threads: {e}"),
+        source,
     })?;
     drop(looks);
     let threads_ms = ms(t);
@@ -571,7 +564,7 @@ fn run_regions<F>(
     f: F,
 ) -> Result<Vec<RegionWork>, Error>
 where
-    F: Fn(&DesignRegion, RegionPrep, usize) -> Result<RegionWork, String> + Sync + Send,
+    F: Fn(&DesignRegion, RegionPrep, usize) -> Result<RegionWork, RegionError> + Sync + Send,
 {
     let total = regions.len();
     let (tx, rx) = std::sync::mpsc::channel::<u32>();
@@ -581,10 +574,10 @@ where
                 .enumerate()
                 .map(|(k, p)| {
                     let r = &regions[k];
-                    let out = f(r, p, k).map_err(|reason| Error::Region {
+                    let out = f(r, p, k).map_err(|source| Error::Region {
                         source_name: src.to_owned(),
                         label: r.label.clone(),
-                        reason,
+                        source,
                     });
                     // The receiver only goes away once every region is done.
                     let _ = tx.send(r.number);
@@ -604,9 +597,8 @@ where
             });
         }
         worker.join().unwrap_or_else(|_| {
-            Err(Error::Input {
+            Err(Error::Panicked {
                 source_name: src.to_owned(),
-                reason: "internal error: a region worker panicked".into(),
             })
         })
     })
@@ -619,7 +611,7 @@ fn prepare_region(
     image: &RgbImage,
     transform: &PixelTransform,
     params: &PipelineParams,
-) -> Result<RegionPrep, String> {
+) -> Result<RegionPrep, RegionError> {
     let b = params.thread_mm;
     let t = Instant::now();
     let px: Vec<Point> = r
@@ -628,24 +620,29 @@ fn prepare_region(
         .iter()
         .map(|&p| transform.to_px(p))
         .collect();
-    let px_region = Region::new(px).map_err(|e| format!("outline in pixels: {e}"))?;
+    let px_region = Region::new(px).map_err(RegionError::Outline)?;
     let look_params = params
         .look
         .with_blur_px(params.look_mm / transform.mm_per_px);
     let look = RegionLook::new(image, &px_region, &params.tone, &look_params)
-        .map_err(|e| format!("colours: {e}"))?;
+        .map_err(RegionError::Colors)?;
     let look_ms = ms(t);
 
     let t = Instant::now();
-    let field = StrokeField::build(&r.region, &r.strokes, &params.field)
-        .map_err(|e| format!("direction field: {e}"))?;
+    let field =
+        StrokeField::build(&r.region, &r.strokes, &params.field).map_err(RegionError::Field)?;
     let field_ms = ms(t);
 
     let angle = params.background_angle_deg.to_radians();
     let bg_dir = Rotated::new(|p: Point| field.direction(p), angle);
     let bg_den = |_: Point| Some(1.0 / b);
-    let background = layer(&r.region, &bg_dir, &bg_den, None, params, "background")
-        .map_err(|e| format!("background layer: {e}"))?;
+    let background =
+        layer(&r.region, &bg_dir, &bg_den, None, params, "background").map_err(|e| {
+            RegionError::Layer {
+                layer: "background",
+                source: Box::new(e),
+            }
+        })?;
     Ok(RegionPrep {
         look,
         field,
@@ -664,7 +661,7 @@ fn foreground_work(
     k: usize,
     transform: &PixelTransform,
     params: &PipelineParams,
-) -> Result<RegionWork, String> {
+) -> Result<RegionWork, RegionError> {
     let b = params.thread_mm;
     let a = &assignment.regions[k];
     let color = |i: usize| assignment.catalogue.threads[i].color();
@@ -677,13 +674,18 @@ fn foreground_work(
             let mut grid = p.look.tone(bg, fg);
             grid.spec.origin = transform.to_mm(grid.spec.origin);
             grid.spec.spacing *= transform.mm_per_px;
-            let density = RasterDensity::from_tone(grid, b).map_err(|e| format!("density: {e}"))?;
+            let density = RasterDensity::from_tone(grid, b).map_err(RegionError::Density)?;
             // The foreground follows a colour change, so its start is free: no entry, the
             // walk starts at one end of its longest route, sewn once (feather region-2
             // `sdir_off` 4.4 % -> 3.6 % against starting at the background's end,
             // docs/stitching.md).
-            let fg = layer(&r.region, &p.field, &density, None, params, "foreground")
-                .map_err(|e| format!("foreground layer: {e}"))?;
+            let fg =
+                layer(&r.region, &p.field, &density, None, params, "foreground").map_err(|e| {
+                    RegionError::Layer {
+                        layer: "foreground",
+                        source: Box::new(e),
+                    }
+                })?;
             Some(fg)
         }
     };

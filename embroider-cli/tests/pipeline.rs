@@ -172,6 +172,41 @@ fn bad_region_is_named() {
     let e = convert(&doc, &params(30.0), &mut |_| {}).unwrap_err();
     let msg = e.to_string();
     assert!(msg.starts_with("tiny.json: region-2: colours: "), "{msg}");
+    // The cause is typed all the way down: a caller can match it.
+    assert!(
+        matches!(
+            &e,
+            embroider_cli::Error::Region {
+                source: embroider_cli::RegionError::Colors(
+                    embroider_color::Error::EmptyMask { .. }
+                ),
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let cause = std::error::Error::source(&e).expect("a source");
+    assert!(cause.to_string().starts_with("colours: "), "{cause}");
+    // Invalid parameters and unknown palettes are typed too.
+    let bad = PipelineParams {
+        thread_mm: f64::NAN,
+        ..params(30.0)
+    };
+    let e = convert(&doc, &bad, &mut |_| {}).unwrap_err();
+    assert!(
+        matches!(&e, embroider_cli::Error::Params { source, .. }
+        if matches!(**source, embroider_cli::Error::Core(embroider_core::Error::InvalidParameter { name: "thread_mm", .. }))),
+        "{e:?}"
+    );
+    let unknown = PipelineParams {
+        palette: Palette::Builtin("nope".into()),
+        ..params(30.0)
+    };
+    let e = convert(&doc, &unknown, &mut |_| {}).unwrap_err();
+    assert!(
+        matches!(&e, embroider_cli::Error::UnknownPalette { name } if name == "nope"),
+        "{e:?}"
+    );
 }
 
 #[test]

@@ -42,7 +42,7 @@ pub enum Error {
         /// The document.
         source_name: String,
         /// The decoder's error (it names the image).
-        source: embroider_color::Error,
+        source: Box<embroider_color::Error>,
     },
     /// The threads could not be chosen (a budget that cannot hold the regions, say).
     #[error("{source_name}: threads: {source}")]
@@ -50,7 +50,7 @@ pub enum Error {
         /// The document.
         source_name: String,
         /// Why.
-        source: embroider_color::Error,
+        source: Box<embroider_color::Error>,
     },
     /// The design would need more memory than the budget
     /// ([`crate::PipelineParams::memory_budget_bytes`]); refused before any work.
@@ -75,8 +75,8 @@ pub enum Error {
         source_name: String,
         /// The region's label (`region-N`).
         label: String,
-        /// The stage that failed and its error.
-        source: RegionError,
+        /// The stage that failed and its error (boxed: it keeps [`Error`] small).
+        source: Box<RegionError>,
     },
     /// A bug: a region worker panicked.
     #[error("{source_name}: internal error: a region worker panicked")]

@@ -391,7 +391,7 @@ pub fn convert(
     };
     let image = decode_image_named(&bytes, &what).map_err(|source| Error::Image {
         source_name: src.clone(),
-        source,
+        source: Box::new(source),
     })?;
     drop(bytes);
     let warnings = design_warnings(&design, &image);
@@ -403,7 +403,7 @@ pub fn convert(
     let region_error = |r: &DesignRegion, source: RegionError| Error::Region {
         source_name: src.clone(),
         label: r.label.clone(),
-        source,
+        source: Box::new(source),
     };
     // Phase 1: colours, field and background layer of every region, in parallel.
     let prep: Vec<RegionPrep> = design
@@ -430,7 +430,7 @@ pub fn convert(
     let looks: Vec<RegionLook> = prep.iter().map(|p| p.look.clone()).collect();
     let assignment = choose_threads(&looks, source, &budget).map_err(|source| Error::Threads {
         source_name: src.clone(),
-        source,
+        source: Box::new(source),
     })?;
     drop(looks);
     let threads_ms = ms(t);
@@ -577,7 +577,7 @@ where
                     let out = f(r, p, k).map_err(|source| Error::Region {
                         source_name: src.to_owned(),
                         label: r.label.clone(),
-                        source,
+                        source: Box::new(source),
                     });
                     // The receiver only goes away once every region is done.
                     let _ = tx.send(r.number);

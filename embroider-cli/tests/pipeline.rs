@@ -173,15 +173,13 @@ fn bad_region_is_named() {
     let msg = e.to_string();
     assert!(msg.starts_with("tiny.json: region-2: colours: "), "{msg}");
     // The cause is typed all the way down: a caller can match it.
+    let embroider_cli::Error::Region { source, .. } = &e else {
+        panic!("{e:?}")
+    };
     assert!(
         matches!(
-            &e,
-            embroider_cli::Error::Region {
-                source: embroider_cli::RegionError::Colors(
-                    embroider_color::Error::EmptyMask { .. }
-                ),
-                ..
-            }
+            **source,
+            embroider_cli::RegionError::Colors(embroider_color::Error::EmptyMask { .. })
         ),
         "{e:?}"
     );

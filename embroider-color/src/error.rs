@@ -18,13 +18,22 @@ pub enum Error {
         /// The operating system's reason.
         source: std::io::Error,
     },
-    /// Image bytes could not be decoded as PNG or JPEG.
+    /// Image bytes are not a PNG or JPEG we can decode: an unknown signature, another
+    /// format, or a file cut short.
     #[error("cannot decode image {what}: {reason}")]
     ImageDecode {
         /// The file name, or "from memory".
         what: String,
-        /// The decoder's reason.
+        /// What is wrong with the bytes.
         reason: String,
+    },
+    /// The PNG or JPEG decoder failed.
+    #[error("cannot decode image {what}: {source}")]
+    ImageDecoder {
+        /// The file name, or "from memory".
+        what: String,
+        /// The decoder's error.
+        source: image::ImageError,
     },
     /// The image has no pixel.
     #[error("image is empty ({width} x {height} pixels)")]

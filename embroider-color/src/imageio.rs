@@ -46,7 +46,12 @@ fn decode_named(bytes: &[u8], what: &str) -> Result<RgbImage, Error> {
     if let Some(reason) = truncation(bytes, format) {
         return Err(err(reason));
     }
-    let img = image::load_from_memory_with_format(bytes, format).map_err(|e| err(e.to_string()))?;
+    let img = image::load_from_memory_with_format(bytes, format).map_err(|source| {
+        Error::ImageDecoder {
+            what: what.to_string(),
+            source,
+        }
+    })?;
     let rgb = flatten(img);
     if rgb.width() == 0 || rgb.height() == 0 {
         return Err(Error::EmptyImage {

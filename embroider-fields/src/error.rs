@@ -15,13 +15,13 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// The file could not be read (or written).
-    #[error("{source_name}: cannot read: {reason}")]
+    /// The file could not be read.
+    #[error("{source_name}: cannot read: {source}")]
     Io {
         /// The file.
         source_name: String,
         /// What the operating system said.
-        reason: String,
+        source: std::io::Error,
     },
     /// The text is not JSON, or stops early.
     #[error(
@@ -223,12 +223,12 @@ pub enum Error {
         outline: embroider_core::Error,
     },
     /// `imageData` is not valid base64.
-    #[error("{source_name}: imageData is not valid base64: {reason}")]
+    #[error("{source_name}: imageData is not valid base64: {source}")]
     ImageData {
         /// The file.
         source_name: String,
         /// What the decoder reported.
-        reason: String,
+        source: base64::DecodeError,
     },
     /// The image was asked for but neither the file nor embedded data is available.
     #[error("{source_name}: {}", missing_image(.image_path, .looked_at))]
@@ -241,22 +241,31 @@ pub enum Error {
         looked_at: Option<PathBuf>,
     },
     /// The image file exists but could not be read.
-    #[error("{source_name}: cannot read image {}: {reason}", .path.display())]
+    #[error("{source_name}: cannot read image {}: {source}", .path.display())]
     ImageRead {
         /// The file.
         source_name: String,
         /// The image file.
         path: PathBuf,
         /// What the operating system said.
-        reason: String,
+        source: std::io::Error,
     },
-    /// The document could not be written as JSON (a non-finite coordinate, say).
+    /// The document cannot be written as JSON: a coordinate is not finite (JSON has no
+    /// NaN, and serde_json's `null` would not read back).
     #[error("{source_name}: cannot write JSON: {reason}")]
     Write {
         /// The document's source name.
         source_name: String,
-        /// What went wrong.
+        /// Which shape and point.
         reason: String,
+    },
+    /// Writing the JSON text failed (the writer's error, or serde_json's).
+    #[error("{source_name}: cannot write JSON: {source}")]
+    WriteFailed {
+        /// The document's source name.
+        source_name: String,
+        /// The cause.
+        source: Box<dyn std::error::Error + Send + Sync + 'static>,
     },
     /// A grid whose geometry does not fit its values (raster fields).
     #[error("{what} grid: {reason}")]

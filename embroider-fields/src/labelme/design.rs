@@ -321,10 +321,10 @@ impl LabelmeDesign {
             ImageSource::File(path) => {
                 std::fs::read(path)
                     .map(Cow::Owned)
-                    .map_err(|e| Error::ImageRead {
+                    .map_err(|source| Error::ImageRead {
                         source_name: self.source_name.clone(),
                         path: path.clone(),
-                        reason: e.to_string(),
+                        source,
                     })
             }
             ImageSource::Embedded(bytes) => Ok(Cow::Borrowed(bytes)),

@@ -212,9 +212,9 @@ impl LabelmeDocument {
     pub fn from_path(path: impl AsRef<Path>) -> Result<LabelmeDocument, Error> {
         let path = path.as_ref();
         let name = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| Error::Io {
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
             source_name: name.clone(),
-            reason: e.to_string(),
+            source,
         })?;
         let doc = LabelmeDocument::from_slice(&bytes, &name)?;
         let dir = match path.parent() {
@@ -228,9 +228,9 @@ impl LabelmeDocument {
     /// relative `imagePath` only resolves after [`LabelmeDocument::with_base_dir`].
     pub fn from_reader(mut reader: impl Read, source_name: &str) -> Result<LabelmeDocument, Error> {
         let mut bytes = Vec::new();
-        reader.read_to_end(&mut bytes).map_err(|e| Error::Io {
+        reader.read_to_end(&mut bytes).map_err(|source| Error::Io {
             source_name: source_name.to_owned(),
-            reason: e.to_string(),
+            source,
         })?;
         LabelmeDocument::from_slice(&bytes, source_name)
     }
@@ -286,7 +286,7 @@ impl LabelmeDocument {
     /// Fails only for values JSON cannot hold (a NaN or infinite coordinate).
     pub fn to_json_string(&self) -> Result<String, Error> {
         self.check_writable()?;
-        serde_json::to_string_pretty(self).map_err(|e| self.write_error(e.to_string()))
+        serde_json::to_string_pretty(self).map_err(|e| self.write_failed(e.into()))
     }
 
     /// Writes [`LabelmeDocument::to_json_string`] to `writer`.
@@ -294,13 +294,13 @@ impl LabelmeDocument {
         let text = self.to_json_string()?;
         writer
             .write_all(text.as_bytes())
-            .map_err(|e| self.write_error(e.to_string()))
+            .map_err(|e| self.write_failed(e.into()))
     }
 
-    fn write_error(&self, reason: String) -> Error {
-        Error::Write {
+    fn write_failed(&self, source: Box<dyn std::error::Error + Send + Sync>) -> Error {
+        Error::WriteFailed {
             source_name: self.origin.source_name.clone(),
-            reason,
+            source,
         }
     }
 
@@ -309,10 +309,13 @@ impl LabelmeDocument {
         for (index, s) in self.shapes.iter().enumerate() {
             for (k, &[x, y]) in s.points.iter().enumerate() {
                 if !x.is_finite() || !y.is_finite() {
-                    return Err(self.write_error(format!(
-                        "shape {index} ({}): point {k} ({x}, {y}) is not finite",
-                        s.label
-                    )));
+                    return Err(Error::Write {
+                        source_name: self.origin.source_name.clone(),
+                        reason: format!(
+                            "shape {index} ({}): point {k} ({x}, {y}) is not finite",
+                            s.label
+                        ),
+                    });
                 }
             }
         }
@@ -349,9 +352,9 @@ impl LabelmeDocument {
         if let Some(data) = self.image_data.as_deref().filter(|d| !d.trim().is_empty()) {
             return decode_base64(data)
                 .map(ImageSource::Embedded)
-                .map_err(|reason| Error::ImageData {
+                .map_err(|source| Error::ImageData {
                     source_name: self.origin.source_name.clone(),
-                    reason,
+                    source,
                 });
         }
         Ok(match self.existing_image_file() {
@@ -459,16 +462,15 @@ fn strip_position(e: &serde_json::Error) -> String {
     out
 }
 
-fn decode_base64(data: &str) -> Result<Vec<u8>, String> {
+fn decode_base64(data: &str) -> Result<Vec<u8>, base64::DecodeError> {
     let engine = &base64::engine::general_purpose::STANDARD_PAD_INDIFFERENT;
-    let result = if data.bytes().any(|b| b.is_ascii_whitespace()) {
+    if data.bytes().any(|b| b.is_ascii_whitespace()) {
         // Line-wrapped base64 (some writers wrap at 76 columns).
         let compact: Vec<u8> = data.bytes().filter(|b| !b.is_ascii_whitespace()).collect();
         engine.decode(compact)
     } else {
         engine.decode(data)
-    };
-    result.map_err(|e| e.to_string())
+    }
 }
 
 fn encode_base64(bytes: &[u8]) -> String {

@@ -23,6 +23,24 @@ pub enum Error {
         /// Its y coordinate.
         y: f64,
     },
+    /// A vertex of a line (a streamline, a path) is NaN or infinite.
+    #[error("line {line} vertex {index} is not a finite point ({x}, {y})")]
+    NonFiniteLineVertex {
+        /// Index of the line.
+        line: usize,
+        /// Index of the vertex on its line.
+        index: usize,
+        /// Its x coordinate.
+        x: f64,
+        /// Its y coordinate.
+        y: f64,
+    },
+    /// The Delaunay triangulation of the lines' vertices failed.
+    #[error("triangulation failed: {reason}")]
+    Triangulation {
+        /// Why.
+        reason: &'static str,
+    },
     /// Two consecutive vertices coincide (the last and the first count as consecutive).
     #[error("outline vertex {index} repeats the previous vertex at ({x:.3}, {y:.3}) mm")]
     RepeatedVertex {

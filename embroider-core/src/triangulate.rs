@@ -82,8 +82,9 @@ pub fn triangulate_lines(
     for (k, v) in vertices.iter().enumerate() {
         let p = pos(v);
         if !p.x.is_finite() || !p.y.is_finite() {
-            return Err(Error::NonFinite {
-                index: k,
+            return Err(Error::NonFiniteLineVertex {
+                line: v.line as usize,
+                index: v.index as usize,
                 x: p.x,
                 y: p.y,
             });
@@ -115,12 +116,11 @@ pub fn triangulate_lines(
         });
     }
     let mut skipped = 0;
-    let cdt = ConstrainedDelaunayTriangulation::<Vtx>::try_bulk_load_cdt(input, edges, |_| {
-        skipped += 1
-    })
-    .map_err(|_| Error::Solver {
-        reason: "the streamline vertices cannot be triangulated (non-finite or huge coordinates)",
-    })?;
+    let cdt =
+        ConstrainedDelaunayTriangulation::<Vtx>::try_bulk_load_cdt(input, edges, |_| skipped += 1)
+            .map_err(|_| Error::Triangulation {
+                reason: "the streamline vertices cannot be triangulated (huge coordinates)",
+            })?;
     // Vertices that coincide with one already in the triangulation are left out by spade.
     let merged = vertices.len() - cdt.num_vertices();
     let mut cross_edges: Vec<(u32, u32)> = Vec::new();
@@ -186,6 +186,27 @@ fn delaunay_shortcut(
 mod tests {
     use super::*;
     use crate::geom::pt;
+
+    #[test]
+    fn a_non_finite_vertex_is_named_by_line_and_index() {
+        let mut lines: Vec<Vec<Point>> = (0..3)
+            .map(|k| (0..5).map(|i| pt(i as f64, k as f64)).collect())
+            .collect();
+        lines[2][3] = pt(f64::NAN, 1.0);
+        let e = triangulate_lines(&lines, 1e-9).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::NonFiniteLineVertex {
+                    line: 2,
+                    index: 3,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert!(e.to_string().starts_with("line 2 vertex 3 "), "{e}");
+    }
 
     #[test]
     fn parallel_lines_are_linked_across() {

@@ -144,8 +144,123 @@ impl StrokeField {
             auto.clamp(bbox.longest_side() / 1024.0, bbox.longest_side() / 48.0)
         });
         let spec = GridSpec::covering(bbox, spacing, 1);
-        let (ncx, ncy) = (spec.nx - 1, spec.ny - 1);
+        let grid = ActiveGrid::new(region, &spec);
+        let mut a = smoothness(&grid.nbrs, params.membrane_weight);
+        let strokes = add_strokes(&mut a, region, strokes, &spec, &grid.unknown, params);
+        if strokes.used == 0 {
+            return Err(Error::NoStrokesInRegion);
+        }
+        let solver = SpdSolver::new(&a).map_err(Error::Interpolation)?;
+        let sol = solver.solve_many(&[&strokes.bx, &strokes.by]);
 
+        let mut values = vec![[f64::NAN; 2]; spec.len()];
+        for (k, &u) in grid.unknown.iter().enumerate() {
+            if u != u32::MAX {
+                values[k] = [sol[0][u as usize], sol[1][u as usize]];
+            }
+        }
+        let mut field = StrokeField {
+            spec,
+            inv_spacing: 1.0 / spacing,
+            values,
+            min_magnitude: params.min_magnitude,
+            report: StrokeFieldReport {
+                spacing_mm: spacing,
+                nodes: grid.nbrs.len(),
+                strokes_used: strokes.used,
+                max_stroke_error_deg: 0.0,
+                degenerate_nodes: 0,
+                degenerate_at: None,
+            },
+        };
+        field.check(&strokes.samples, &grid.inside, params.min_magnitude);
+        Ok(field)
+    }
+
+    /// Fills the report's stroke error (the worst angle at any stroke sample) and its
+    /// degenerate nodes (inside the region, vector shorter than `min_magnitude`).
+    fn check(&mut self, samples: &[(Point, Vector)], inside: &[bool], min_magnitude: f64) {
+        let mut worst: f64 = 0.0;
+        for &(p, d) in samples {
+            match self.direction(p) {
+                Some(v) => worst = worst.max(v.dot(&d).clamp(-1.0, 1.0).acos().to_degrees()),
+                None => worst = 180.0,
+            }
+        }
+        self.report.max_stroke_error_deg = worst;
+        for (k, &ins) in inside.iter().enumerate() {
+            let [x, y] = self.values[k];
+            if ins && x.hypot(y) < min_magnitude {
+                self.report.degenerate_nodes += 1;
+                self.report
+                    .degenerate_at
+                    .get_or_insert(self.spec.node(k % self.spec.nx, k / self.spec.nx));
+            }
+        }
+    }
+
+    /// What the interpolation found.
+    pub fn report(&self) -> &StrokeFieldReport {
+        &self.report
+    }
+
+    /// The grid the field lives on.
+    pub fn grid(&self) -> &GridSpec {
+        &self.spec
+    }
+
+    /// The interpolated vector before normalisation, or `None` off the active cells.
+    #[inline]
+    pub fn raw(&self, p: Point) -> Option<Vector> {
+        let s = &self.spec;
+        let gx = (p.x - s.origin.x) * self.inv_spacing;
+        let gy = (p.y - s.origin.y) * self.inv_spacing;
+        let (mx, my) = ((s.nx - 1) as f64, (s.ny - 1) as f64);
+        if !(gx >= 0.0 && gy >= 0.0 && gx <= mx && gy <= my) {
+            return None;
+        }
+        let i = (gx as usize).min(s.nx - 2);
+        let j = (gy as usize).min(s.ny - 2);
+        let (fx, fy) = (gx - i as f64, gy - j as f64);
+        let k = j * s.nx + i;
+        let (a, b, c, d) = (
+            self.values[k],
+            self.values[k + 1],
+            self.values[k + s.nx],
+            self.values[k + s.nx + 1],
+        );
+        let x = (a[0] * (1.0 - fx) + b[0] * fx) * (1.0 - fy) + (c[0] * (1.0 - fx) + d[0] * fx) * fy;
+        let y = (a[1] * (1.0 - fx) + b[1] * fx) * (1.0 - fy) + (c[1] * (1.0 - fx) + d[1] * fx) * fy;
+        // NaN (a node off the active cells) fails this test too.
+        (x.is_finite() && y.is_finite()).then(|| Vector::new(x, y))
+    }
+}
+
+impl DirectionField for StrokeField {
+    /// The unit direction at `p`. Defined on every grid cell that meets the region (so on
+    /// the whole region, border included, and a little beyond); `None` elsewhere and where
+    /// opposing strokes cancel out.
+    #[inline]
+    fn direction(&self, p: Point) -> Option<Vector> {
+        let v = self.raw(p)?;
+        let m = v.norm();
+        (m >= self.min_magnitude).then(|| v / m)
+    }
+}
+
+/// The part of the grid the interpolation solves on.
+struct ActiveGrid {
+    /// Whether each node lies in the region.
+    inside: Vec<bool>,
+    /// The unknown of each node (`u32::MAX` for nodes of no active cell).
+    unknown: Vec<u32>,
+    /// Each unknown's neighbours along the sides of active cells.
+    nbrs: Vec<Vec<u32>>,
+}
+
+impl ActiveGrid {
+    fn new(region: &Region, spec: &GridSpec) -> ActiveGrid {
+        let (ncx, ncy) = (spec.nx - 1, spec.ny - 1);
         // Cells meeting the region: a corner inside, or an outline edge passing through.
         let inside: Vec<bool> = (0..spec.len())
             .map(|k| region.contains(spec.node(k % spec.nx, k / spec.nx)))
@@ -200,148 +315,88 @@ impl StrokeField {
                 }
             }
         }
-
-        let mut a = SymmetricBuilder::new(n);
-        let mut row: Vec<(usize, f64)> = Vec::with_capacity(5);
-        for (i, nb) in nbrs.iter().enumerate() {
-            // Biharmonic: |L u|^2 with the graph Laplacian row of node i.
-            row.clear();
-            row.push((i, -(nb.len() as f64)));
-            row.extend(nb.iter().map(|&j| (j as usize, 1.0)));
-            a.add_outer(&row, 1.0);
-            // Membrane: sum over edges of (u_i - u_j)^2, each edge once.
-            for &j in nb.iter().filter(|&&j| (j as usize) > i) {
-                a.add_outer(&[(i, 1.0), (j as usize, -1.0)], params.membrane_weight);
-            }
-            // A vanishing ridge keeps components without strokes solvable (they come out
-            // as zero, that is "undefined", and are reported).
-            a.add(i, i, 1e-9);
+        ActiveGrid {
+            inside,
+            unknown,
+            nbrs,
         }
-
-        // Stroke samples as soft constraints on the bilinear interpolant.
-        let mut bx = vec![0.0; n];
-        let mut by = vec![0.0; n];
-        let mut used = 0;
-        let mut samples: Vec<(Point, Vector)> = Vec::new();
-        for s in strokes {
-            let Some(d) = s.direction() else { continue };
-            let steps = (s.length() / (0.5 * spacing)).ceil().max(1.0) as usize;
-            let mut any = false;
-            for k in 0..=steps {
-                let p = s.start + (s.end - s.start) * (k as f64 / steps as f64);
-                if !region.contains(p) {
-                    continue;
-                }
-                let Some(st) = spec.stencil(p) else { continue };
-                let g: Vec<(usize, f64)> =
-                    st.iter().map(|&(k, w)| (unknown[k] as usize, w)).collect();
-                if g.iter().any(|&(u, _)| u == u32::MAX as usize) {
-                    continue;
-                }
-                a.add_outer(&g, params.stroke_weight);
-                for &(u, w) in &g {
-                    bx[u] += params.stroke_weight * w * d.x;
-                    by[u] += params.stroke_weight * w * d.y;
-                }
-                samples.push((p, d));
-                any = true;
-            }
-            used += usize::from(any);
-        }
-        if used == 0 {
-            return Err(Error::NoStrokesInRegion);
-        }
-        let solver = SpdSolver::new(&a).map_err(Error::Interpolation)?;
-        let sol = solver.solve_many(&[&bx, &by]);
-
-        let mut values = vec![[f64::NAN; 2]; spec.len()];
-        for (k, &u) in unknown.iter().enumerate() {
-            if u != u32::MAX {
-                values[k] = [sol[0][u as usize], sol[1][u as usize]];
-            }
-        }
-        let mut field = StrokeField {
-            spec,
-            inv_spacing: 1.0 / spacing,
-            values,
-            min_magnitude: params.min_magnitude,
-            report: StrokeFieldReport {
-                spacing_mm: spacing,
-                nodes: n,
-                strokes_used: used,
-                max_stroke_error_deg: 0.0,
-                degenerate_nodes: 0,
-                degenerate_at: None,
-            },
-        };
-        let mut worst: f64 = 0.0;
-        for &(p, d) in &samples {
-            match field.direction(p) {
-                Some(v) => worst = worst.max(v.dot(&d).clamp(-1.0, 1.0).acos().to_degrees()),
-                None => worst = 180.0,
-            }
-        }
-        field.report.max_stroke_error_deg = worst;
-        for (k, &ins) in inside.iter().enumerate() {
-            let [x, y] = field.values[k];
-            if ins && x.hypot(y) < params.min_magnitude {
-                field.report.degenerate_nodes += 1;
-                field
-                    .report
-                    .degenerate_at
-                    .get_or_insert(spec.node(k % spec.nx, k / spec.nx));
-            }
-        }
-        Ok(field)
-    }
-
-    /// What the interpolation found.
-    pub fn report(&self) -> &StrokeFieldReport {
-        &self.report
-    }
-
-    /// The grid the field lives on.
-    pub fn grid(&self) -> &GridSpec {
-        &self.spec
-    }
-
-    /// The interpolated vector before normalisation, or `None` off the active cells.
-    #[inline]
-    pub fn raw(&self, p: Point) -> Option<Vector> {
-        let s = &self.spec;
-        let gx = (p.x - s.origin.x) * self.inv_spacing;
-        let gy = (p.y - s.origin.y) * self.inv_spacing;
-        let (mx, my) = ((s.nx - 1) as f64, (s.ny - 1) as f64);
-        if !(gx >= 0.0 && gy >= 0.0 && gx <= mx && gy <= my) {
-            return None;
-        }
-        let i = (gx as usize).min(s.nx - 2);
-        let j = (gy as usize).min(s.ny - 2);
-        let (fx, fy) = (gx - i as f64, gy - j as f64);
-        let k = j * s.nx + i;
-        let (a, b, c, d) = (
-            self.values[k],
-            self.values[k + 1],
-            self.values[k + s.nx],
-            self.values[k + s.nx + 1],
-        );
-        let x = (a[0] * (1.0 - fx) + b[0] * fx) * (1.0 - fy) + (c[0] * (1.0 - fx) + d[0] * fx) * fy;
-        let y = (a[1] * (1.0 - fx) + b[1] * fx) * (1.0 - fy) + (c[1] * (1.0 - fx) + d[1] * fx) * fy;
-        // NaN (a node off the active cells) fails this test too.
-        (x.is_finite() && y.is_finite()).then(|| Vector::new(x, y))
     }
 }
 
-impl DirectionField for StrokeField {
-    /// The unit direction at `p`. Defined on every grid cell that meets the region (so on
-    /// the whole region, border included, and a little beyond); `None` elsewhere and where
-    /// opposing strokes cancel out.
-    #[inline]
-    fn direction(&self, p: Point) -> Option<Vector> {
-        let v = self.raw(p)?;
-        let m = v.norm();
-        (m >= self.min_magnitude).then(|| v / m)
+/// The smoothness energy's matrix over the grid graph: the biharmonic `|L u|^2` plus the
+/// membrane term, and a vanishing ridge.
+fn smoothness(nbrs: &[Vec<u32>], membrane_weight: f64) -> SymmetricBuilder {
+    let mut a = SymmetricBuilder::new(nbrs.len());
+    let mut row: Vec<(usize, f64)> = Vec::with_capacity(5);
+    for (i, nb) in nbrs.iter().enumerate() {
+        // Biharmonic: |L u|^2 with the graph Laplacian row of node i.
+        row.clear();
+        row.push((i, -(nb.len() as f64)));
+        row.extend(nb.iter().map(|&j| (j as usize, 1.0)));
+        a.add_outer(&row, 1.0);
+        // Membrane: sum over edges of (u_i - u_j)^2, each edge once.
+        for &j in nb.iter().filter(|&&j| (j as usize) > i) {
+            a.add_outer(&[(i, 1.0), (j as usize, -1.0)], membrane_weight);
+        }
+        // A vanishing ridge keeps components without strokes solvable (they come out
+        // as zero, that is "undefined", and are reported).
+        a.add(i, i, 1e-9);
     }
+    a
+}
+
+/// The strokes' soft constraints, added to the matrix, and the right-hand sides.
+struct StrokeTerms {
+    bx: Vec<f64>,
+    by: Vec<f64>,
+    /// Every sample used: position and the stroke's unit direction.
+    samples: Vec<(Point, Vector)>,
+    /// Strokes with at least one sample inside the region.
+    used: usize,
+}
+
+/// Stroke samples as soft constraints on the bilinear interpolant: every half grid spacing
+/// along each stroke, inside the region.
+fn add_strokes(
+    a: &mut SymmetricBuilder,
+    region: &Region,
+    strokes: &[Stroke],
+    spec: &GridSpec,
+    unknown: &[u32],
+    params: &StrokeFieldParams,
+) -> StrokeTerms {
+    let n = a.dim();
+    let mut t = StrokeTerms {
+        bx: vec![0.0; n],
+        by: vec![0.0; n],
+        samples: Vec::new(),
+        used: 0,
+    };
+    for s in strokes {
+        let Some(d) = s.direction() else { continue };
+        let steps = (s.length() / (0.5 * spec.spacing)).ceil().max(1.0) as usize;
+        let mut any = false;
+        for k in 0..=steps {
+            let p = s.start + (s.end - s.start) * (k as f64 / steps as f64);
+            if !region.contains(p) {
+                continue;
+            }
+            let Some(st) = spec.stencil(p) else { continue };
+            let g: Vec<(usize, f64)> = st.iter().map(|&(k, w)| (unknown[k] as usize, w)).collect();
+            if g.iter().any(|&(u, _)| u == u32::MAX as usize) {
+                continue;
+            }
+            a.add_outer(&g, params.stroke_weight);
+            for &(u, w) in &g {
+                t.bx[u] += params.stroke_weight * w * d.x;
+                t.by[u] += params.stroke_weight * w * d.y;
+            }
+            t.samples.push((p, d));
+            any = true;
+        }
+        t.used += usize::from(any);
+    }
+    t
 }
 
 #[cfg(test)]

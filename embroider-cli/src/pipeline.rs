@@ -445,9 +445,47 @@ pub fn convert(
     })?;
     let regions_ms = prep_ms + ms(t);
 
-    // The layers as (region, is foreground, catalogue thread), in both candidate orders.
     let t = Instant::now();
-    let per_region: Vec<(usize, bool, usize)> = work
+    let (order, layers) = sewing_order(&work, &assignment, params.order);
+    let (out, connectors) = assemble(&src, &layers, &work, &assignment, params)?;
+    progress(Progress::Finished);
+    let assemble_ms = ms(t);
+
+    let report = build_report(
+        &src,
+        params,
+        &design.regions,
+        work,
+        &assignment,
+        order,
+        &out,
+        warnings,
+        Timings {
+            read_ms,
+            regions_ms,
+            threads_ms,
+            assemble_ms,
+            total_ms: ms(start),
+        },
+    );
+    Ok(PipelineOutput {
+        design: out,
+        report,
+        connectors,
+    })
+}
+
+/// A layer to sew: (region index, whether it is the foreground, catalogue thread).
+type LayerRef = (usize, bool, usize);
+
+/// The layers in sewing order: per region (background, then foreground), or all
+/// backgrounds first; [`SewingOrder::Auto`] takes the order with fewer colour changes.
+fn sewing_order(
+    work: &[RegionWork],
+    assignment: &embroider_color::ThreadAssignment,
+    order: SewingOrder,
+) -> (SewingOrder, Vec<LayerRef>) {
+    let per_region: Vec<LayerRef> = work
         .iter()
         .enumerate()
         .flat_map(|(r, w)| {
@@ -459,11 +497,11 @@ pub fn convert(
             std::iter::once((r, false, a.background)).chain(fg)
         })
         .collect();
-    let mut backgrounds_first: Vec<(usize, bool, usize)> = per_region.clone();
+    let mut backgrounds_first: Vec<LayerRef> = per_region.clone();
     backgrounds_first.sort_by_key(|&(r, fg, _)| (fg, r));
-    let order = match params.order {
+    let order = match order {
         SewingOrder::Auto => {
-            if changes(&backgrounds_first, &work) < changes(&per_region, &work) {
+            if changes(&backgrounds_first, work) < changes(&per_region, work) {
                 SewingOrder::BackgroundsFirst
             } else {
                 SewingOrder::PerRegion
@@ -471,13 +509,23 @@ pub fn convert(
         }
         o => o,
     };
-    let layers = if order == SewingOrder::BackgroundsFirst {
-        &backgrounds_first
+    if order == SewingOrder::BackgroundsFirst {
+        (order, backgrounds_first)
     } else {
-        &per_region
-    };
+        (order, per_region)
+    }
+}
 
-    let name = std::path::Path::new(&src).file_stem().map_or_else(
+/// The design: every layer's needle runs in `layers` order with its thread, centred on
+/// the origin, and the connectors moved with it (for the SVG preview).
+fn assemble(
+    src: &str,
+    layers: &[LayerRef],
+    work: &[RegionWork],
+    assignment: &embroider_color::ThreadAssignment,
+    params: &PipelineParams,
+) -> Result<(Design, Vec<[Point; 2]>), Error> {
+    let name = std::path::Path::new(src).file_stem().map_or_else(
         || "embroider".to_owned(),
         |s| s.to_string_lossy().into_owned(),
     );
@@ -509,35 +557,11 @@ pub fn convert(
             *c = [c[0] + shift, c[1] + shift];
         }
     }
-    progress(Progress::Finished);
-    let assemble_ms = ms(t);
-
-    let report = build_report(
-        &src,
-        params,
-        &design.regions,
-        work,
-        &assignment,
-        order,
-        &out,
-        warnings,
-        Timings {
-            read_ms,
-            regions_ms,
-            threads_ms,
-            assemble_ms,
-            total_ms: ms(start),
-        },
-    );
-    Ok(PipelineOutput {
-        design: out,
-        report,
-        connectors,
-    })
+    Ok((out, connectors))
 }
 
 /// Colour changes of a layer order (empty layers sew nothing and do not count).
-fn changes(order: &[(usize, bool, usize)], work: &[RegionWork]) -> usize {
+fn changes(order: &[LayerRef], work: &[RegionWork]) -> usize {
     let threads: Vec<usize> = order
         .iter()
         .filter(|&&(r, fg, _)| {

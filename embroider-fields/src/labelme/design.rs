@@ -17,6 +17,16 @@ use super::validate::{
 use crate::error::Error;
 use crate::strokes::Stroke;
 
+/// The document's shapes sorted by role ([`LabelmeDocument::classify`]).
+struct Classified {
+    /// Region number -> shape index.
+    regions: BTreeMap<u32, usize>,
+    /// (shape index, region number) of each direction stroke, in file order.
+    strokes: Vec<(usize, u32)>,
+    /// Shapes that are neither.
+    ignored: Vec<IgnoredShape>,
+}
+
 impl LabelmeDocument {
     /// Validates the document and builds the design model in millimetres.
     ///
@@ -34,6 +44,30 @@ impl LabelmeDocument {
     /// offending shape in file order.
     pub fn to_design(&self, options: &DesignOptions) -> Result<LabelmeDesign, Error> {
         options.validate()?;
+        let src = self.source_name();
+        let shapes = self.classify()?;
+        let transform = self.transform(&shapes.regions, options)?;
+        let mut regions = self.regions_mm(&shapes.regions, &transform)?;
+        let dropped_strokes = self.attach_strokes(&shapes.strokes, &transform, &mut regions)?;
+        Ok(LabelmeDesign {
+            source_name: src.to_owned(),
+            regions,
+            transform,
+            options: *options,
+            image: self.image_source()?,
+            image_path: self.image_path.clone(),
+            image_file: self.image_file(),
+            image_size_px: self.image_width.zip(self.image_height),
+            ignored: shapes.ignored,
+            dropped_strokes,
+        })
+    }
+
+    /// Every shape's role, checked: region outlines by number (sorted, for a
+    /// deterministic order), strokes with their region number, and the shapes ignored.
+    /// Errors for malformed labels and shapes, duplicate regions, no region at all and
+    /// strokes for a region that does not exist.
+    fn classify(&self) -> Result<Classified, Error> {
         let src = self.source_name();
         // Region number -> shape index, sorted by number for a deterministic region order.
         let mut region_shapes: BTreeMap<u32, usize> = BTreeMap::new();
@@ -118,9 +152,22 @@ impl LabelmeDocument {
             });
         }
 
-        let transform = self.transform(&region_shapes, options)?;
+        Ok(Classified {
+            regions: region_shapes,
+            strokes: stroke_shapes,
+            ignored,
+        })
+    }
+
+    /// The region outlines in millimetres, in region-number order.
+    fn regions_mm(
+        &self,
+        region_shapes: &BTreeMap<u32, usize>,
+        transform: &PixelTransform,
+    ) -> Result<Vec<DesignRegion>, Error> {
+        let src = self.source_name();
         let mut regions = Vec::with_capacity(region_shapes.len());
-        for (&number, &index) in &region_shapes {
+        for (&number, &index) in region_shapes {
             let shape = &self.shapes[index];
             let px = dedup_outline(shape.pixel_points().collect());
             let mm = px.into_iter().map(|p| transform.to_mm(p)).collect();
@@ -139,8 +186,21 @@ impl LabelmeDocument {
             });
         }
 
+        Ok(regions)
+    }
+
+    /// Each stroke's segments attached to their region in millimetres; zero-length ones and
+    /// those outside their region dropped (returned). Fails for a region left without a
+    /// usable stroke.
+    fn attach_strokes(
+        &self,
+        stroke_shapes: &[(usize, u32)],
+        transform: &PixelTransform,
+        regions: &mut [DesignRegion],
+    ) -> Result<Vec<DroppedStroke>, Error> {
+        let src = self.source_name();
         let mut dropped_strokes = Vec::new();
-        for &(index, n) in &stroke_shapes {
+        for &(index, n) in stroke_shapes {
             let shape = &self.shapes[index];
             let Some(target) = regions.iter_mut().find(|r| r.number == n) else {
                 continue; // Unreachable: missing regions were reported above.
@@ -184,18 +244,7 @@ impl LabelmeDocument {
             });
         }
 
-        Ok(LabelmeDesign {
-            source_name: src.to_owned(),
-            regions,
-            transform,
-            options: *options,
-            image: self.image_source()?,
-            image_path: self.image_path.clone(),
-            image_file: self.image_file(),
-            image_size_px: self.image_width.zip(self.image_height),
-            ignored,
-            dropped_strokes,
-        })
+        Ok(dropped_strokes)
     }
 }
 

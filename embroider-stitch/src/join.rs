@@ -257,6 +257,55 @@ where
         .flat_map(|(l, line)| std::iter::repeat_n(l as u32, line.len()))
         .collect();
 
+    let (candidates, rejected) = candidates(region, lines, tri, &pos, &line_of, density, params);
+    let (mut tree, mut uf) = spanning_tree(lines, n, &candidates);
+    let components = uf.sets;
+    let bridges = bridge_components(region, &pos, &mut uf, &mut tree, params);
+
+    if params.max_connector_mm > 0.0 {
+        tree.retain(|e| {
+            e.kind == JoinEdgeKind::Line
+                || (pos[e.b as usize] - pos[e.a as usize]).norm() <= params.max_connector_mm
+        });
+    }
+    let root = match params.entry {
+        Some(e) => nearest(&pos, e, |_| true).unwrap_or(0),
+        None => 0,
+    };
+    let mut path = traverse(
+        &pos,
+        &tree,
+        root,
+        params.single_route,
+        params.entry.is_none(),
+    );
+    for e in &tree {
+        if e.kind != JoinEdgeKind::Line {
+            let len = (pos[e.b as usize] - pos[e.a as usize]).norm();
+            path.connectors += 1;
+            path.longest_connector_mm = path.longest_connector_mm.max(len);
+        }
+    }
+    path.tree = tree;
+    path.components = components;
+    path.bridges = bridges;
+    path.rejected_connectors = rejected;
+    Ok(path)
+}
+
+/// The candidate connectors sorted by cost, and how many of the triangulation's cross
+/// edges left the region: the cross edges at the paper's cost `w = |e| / alpha(m)` (times
+/// [`JoinParams::across_factor`], with the optional angle term), and the
+/// [`along_candidates`].
+fn candidates<A: DensityField + ?Sized>(
+    region: &Region,
+    lines: &[Vec<Point>],
+    tri: &LineTriangulation,
+    pos: &[Point],
+    line_of: &[u32],
+    density: &A,
+    params: &JoinParams,
+) -> (Vec<(f64, u32, u32)>, usize) {
     // Candidate connectors with the paper's cost w = |e| / alpha(midpoint).
     let mut rejected = 0;
     let mut candidates: Vec<(f64, u32, u32)> = Vec::with_capacity(tri.cross_edges.len());
@@ -300,8 +349,8 @@ where
         along_candidates(
             region,
             lines,
-            &pos,
-            &line_of,
+            pos,
+            line_of,
             density,
             params,
             &mut candidates,
@@ -310,6 +359,17 @@ where
     // Costs are finite and non-negative, so their bit patterns sort like the values.
     candidates.sort_unstable_by_key(|&(c, a, b)| (c.to_bits(), a, b));
 
+    (candidates, rejected)
+}
+
+/// Kruskal: the streamline segments first (cost 0, they never form a cycle), then the
+/// connectors in cost order; returns the tree (a forest when the candidates do not connect
+/// every line) and its union-find.
+fn spanning_tree(
+    lines: &[Vec<Point>],
+    n: usize,
+    candidates: &[(f64, u32, u32)],
+) -> (Vec<JoinEdge>, UnionFind) {
     // Kruskal: streamline segments first (cost 0, they never form a cycle), then connectors.
     let mut uf = UnionFind::new(n);
     let mut tree = Vec::with_capacity(n);
@@ -325,7 +385,7 @@ where
         }
         start += line.len() as u32;
     }
-    for &(_, a, b) in &candidates {
+    for &(_, a, b) in candidates {
         if uf.union(a, b) {
             tree.push(JoinEdge {
                 a,
@@ -334,38 +394,7 @@ where
             });
         }
     }
-    let components = uf.sets;
-    let bridges = bridge_components(region, &pos, &mut uf, &mut tree, params);
-
-    if params.max_connector_mm > 0.0 {
-        tree.retain(|e| {
-            e.kind == JoinEdgeKind::Line
-                || (pos[e.b as usize] - pos[e.a as usize]).norm() <= params.max_connector_mm
-        });
-    }
-    let root = match params.entry {
-        Some(e) => nearest(&pos, e, |_| true).unwrap_or(0),
-        None => 0,
-    };
-    let mut path = traverse(
-        &pos,
-        &tree,
-        root,
-        params.single_route,
-        params.entry.is_none(),
-    );
-    for e in &tree {
-        if e.kind != JoinEdgeKind::Line {
-            let len = (pos[e.b as usize] - pos[e.a as usize]).norm();
-            path.connectors += 1;
-            path.longest_connector_mm = path.longest_connector_mm.max(len);
-        }
-    }
-    path.tree = tree;
-    path.components = components;
-    path.bridges = bridges;
-    path.rejected_connectors = rejected;
-    Ok(path)
+    (tree, uf)
 }
 
 /// Connectors along the lines, candidates the triangulation does not offer: from

@@ -414,40 +414,7 @@ fn along_candidates<A: DensityField + ?Sized>(
     let reach = params.along_reach_mm;
     let cos_max = params.along_cone_deg.to_radians().cos();
     let (reach2, cos2_max) = (reach * reach, cos_max * cos_max);
-    let mut lo = pos[0];
-    let mut hi = pos[0];
-    for p in pos {
-        lo = pt(lo.x.min(p.x), lo.y.min(p.y));
-        hi = pt(hi.x.max(p.x), hi.y.max(p.y));
-    }
-    // Cells a quarter of the reach wide; each end scans only the cells under its cone's box.
-    let cell = reach / 4.0;
-    let nx = (((hi.x - lo.x) / cell) as usize + 1).min(4096);
-    let ny = (((hi.y - lo.y) / cell) as usize + 1).min(4096);
-    let cell_of = |p: Point| {
-        (
-            (((p.x - lo.x) / cell).max(0.0) as usize).min(nx - 1),
-            (((p.y - lo.y) / cell).max(0.0) as usize).min(ny - 1),
-        )
-    };
-    // Vertices bucketed by cell (counting sort).
-    let mut first = vec![0u32; nx * ny + 1];
-    for &p in pos {
-        let (cx, cy) = cell_of(p);
-        first[cy * nx + cx + 1] += 1;
-    }
-    for c in 0..nx * ny {
-        first[c + 1] += first[c];
-    }
-    let mut fill = first.clone();
-    let mut ids = vec![0u32; pos.len()];
-    for (v, &p) in pos.iter().enumerate() {
-        let (cx, cy) = cell_of(p);
-        let c = cy * nx + cx;
-        ids[fill[c] as usize] = v as u32;
-        fill[c] += 1;
-    }
-    let (sin_c, cos_c) = params.along_cone_deg.to_radians().sin_cos();
+    let grid = VertexGrid::new(pos, reach / 4.0);
     let mut start = 0usize;
     let mut best: Vec<(f64, u32)> = Vec::new();
     for line in lines {
@@ -463,33 +430,12 @@ fn along_candidates<A: DensityField + ?Sized>(
                 }
                 let t = dir / dn;
                 let p = pos[u];
-                // The cone's box: its apex, the ends of its two sides and of its axis, and
-                // the arc's bulge beyond them (at most reach (1 - cos c)); the whole square
-                // for wide cones.
-                let (blo, bhi) = if params.along_cone_deg <= 45.0 {
-                    let r = |sgn: f64| {
-                        p + embroider_core::Vector::new(
-                            t.x * cos_c - sgn * t.y * sin_c,
-                            sgn * t.x * sin_c + t.y * cos_c,
-                        ) * reach
-                    };
-                    let pts = [p, r(1.0), r(-1.0), p + t * reach];
-                    let pad = reach * (1.0 - cos_c);
-                    let (mut l, mut h) = (p, p);
-                    for q in pts {
-                        l = pt(l.x.min(q.x), l.y.min(q.y));
-                        h = pt(h.x.max(q.x), h.y.max(q.y));
-                    }
-                    (pt(l.x - pad, l.y - pad), pt(h.x + pad, h.y + pad))
-                } else {
-                    (pt(p.x - reach, p.y - reach), pt(p.x + reach, p.y + reach))
-                };
-                let ((x0, y0), (x1, y1)) = (cell_of(blo), cell_of(bhi));
+                let (blo, bhi) = cone_box(p, t, reach, params.along_cone_deg);
+                let ((x0, y0), (x1, y1)) = (grid.cell_of(blo), grid.cell_of(bhi));
                 best.clear();
                 for y in y0..=y1 {
                     for x in x0..=x1 {
-                        let c = y * nx + x;
-                        for &v in &ids[first[c] as usize..first[c + 1] as usize] {
+                        for &v in grid.cell(x, y) {
                             let d = pos[v as usize] - p;
                             let along = d.dot(&t);
                             if along <= 0.0 || line_of[v as usize] == line_of[u] {
@@ -531,6 +477,93 @@ fn along_candidates<A: DensityField + ?Sized>(
         }
         start += m;
     }
+}
+
+/// Line vertices bucketed in square cells (counting sort), for the along candidates'
+/// cone scans.
+struct VertexGrid {
+    lo: Point,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    /// Start of each cell's slice of `ids` (`nx * ny + 1` entries).
+    first: Vec<u32>,
+    ids: Vec<u32>,
+}
+
+impl VertexGrid {
+    /// Cells `cell` mm wide over the vertices' box (at most 4096 per axis).
+    fn new(pos: &[Point], cell: f64) -> VertexGrid {
+        let mut lo = pos[0];
+        let mut hi = pos[0];
+        for p in pos {
+            lo = pt(lo.x.min(p.x), lo.y.min(p.y));
+            hi = pt(hi.x.max(p.x), hi.y.max(p.y));
+        }
+        let nx = (((hi.x - lo.x) / cell) as usize + 1).min(4096);
+        let ny = (((hi.y - lo.y) / cell) as usize + 1).min(4096);
+        let mut g = VertexGrid {
+            lo,
+            cell,
+            nx,
+            ny,
+            first: vec![0u32; nx * ny + 1],
+            ids: vec![0u32; pos.len()],
+        };
+        for &p in pos {
+            let (cx, cy) = g.cell_of(p);
+            g.first[cy * nx + cx + 1] += 1;
+        }
+        for c in 0..nx * ny {
+            g.first[c + 1] += g.first[c];
+        }
+        let mut fill = g.first.clone();
+        for (v, &p) in pos.iter().enumerate() {
+            let (cx, cy) = g.cell_of(p);
+            let c = cy * nx + cx;
+            g.ids[fill[c] as usize] = v as u32;
+            fill[c] += 1;
+        }
+        g
+    }
+
+    /// The cell holding `p`, clamped to the grid.
+    fn cell_of(&self, p: Point) -> (usize, usize) {
+        (
+            (((p.x - self.lo.x) / self.cell).max(0.0) as usize).min(self.nx - 1),
+            (((p.y - self.lo.y) / self.cell).max(0.0) as usize).min(self.ny - 1),
+        )
+    }
+
+    /// The vertices in cell `(x, y)`.
+    fn cell(&self, x: usize, y: usize) -> &[u32] {
+        let c = y * self.nx + x;
+        &self.ids[self.first[c] as usize..self.first[c + 1] as usize]
+    }
+}
+
+/// The box of the cone from `p` along the unit `t`, `reach` long and `cone_deg` wide on
+/// each side: its apex, the ends of its two sides and of its axis, and the arc's bulge
+/// beyond them (at most `reach (1 - cos c)`); the whole square for wide cones.
+fn cone_box(p: Point, t: embroider_core::Vector, reach: f64, cone_deg: f64) -> (Point, Point) {
+    if cone_deg > 45.0 {
+        return (pt(p.x - reach, p.y - reach), pt(p.x + reach, p.y + reach));
+    }
+    let (sin_c, cos_c) = cone_deg.to_radians().sin_cos();
+    let r = |sgn: f64| {
+        p + embroider_core::Vector::new(
+            t.x * cos_c - sgn * t.y * sin_c,
+            sgn * t.x * sin_c + t.y * cos_c,
+        ) * reach
+    };
+    let pts = [p, r(1.0), r(-1.0), p + t * reach];
+    let pad = reach * (1.0 - cos_c);
+    let (mut l, mut h) = (p, p);
+    for q in pts {
+        l = pt(l.x.min(q.x), l.y.min(q.y));
+        h = pt(h.x.max(q.x), h.y.max(q.y));
+    }
+    (pt(l.x - pad, l.y - pad), pt(h.x + pad, h.y + pad))
 }
 
 /// Other lines [`along_candidates`] tries from a line's end (the nearest first); our

@@ -722,6 +722,46 @@ fn foreground_work(
     })
 }
 
+/// Each run of the joined path planned on its own, with its own locks (the assembly trims
+/// between runs farther apart than the trim threshold); empty runs left out.
+fn plan_runs(
+    joined: &embroider_stitch::JoinedPath,
+    params: &PipelineParams,
+) -> Result<Vec<Vec<Point>>, Error> {
+    let mut runs = Vec::with_capacity(joined.jumps + 1);
+    for run in joined.runs() {
+        let needles = plan_stitches(run, &params.plan)?;
+        if !needles.is_empty() {
+            runs.push(needles);
+        }
+    }
+    Ok(runs)
+}
+
+/// The layer report's stitch figures: trims, stitches, lengths, thread, direction error.
+fn stitch_report<V: DirectionField + ?Sized>(
+    report: &mut LayerReport,
+    runs: &[Vec<Point>],
+    dir: &V,
+    params: &PipelineParams,
+) {
+    report.trims = runs
+        .windows(2)
+        .filter(|w| match (w[0].last(), w[1].first()) {
+            (Some(&a), Some(&b)) => (b - a).norm() > params.layer.trim_threshold_mm,
+            _ => false,
+        })
+        .count();
+    report.stitches = runs.iter().map(Vec::len).sum();
+    report.stitch_lengths = StitchHistogram::from_runs(runs);
+    report.thread_length_mm = runs
+        .iter()
+        .flat_map(|r| r.windows(2))
+        .map(|w| (w[1] - w[0]).norm())
+        .sum();
+    report.direction_error_deg = direction_error_runs(runs, dir);
+}
+
 /// Engine -> regulariser -> join -> plan for one layer.
 fn layer<V, A>(
     region: &Region,
@@ -809,33 +849,10 @@ where
     }
     report.jumps = joined.jumps;
 
-    // Each run is planned on its own, with its own locks; the assembly trims between runs
-    // farther apart than the trim threshold.
     let t = Instant::now();
-    let mut runs = Vec::with_capacity(joined.jumps + 1);
-    for run in joined.runs() {
-        let needles = plan_stitches(run, &params.plan)?;
-        if !needles.is_empty() {
-            runs.push(needles);
-        }
-    }
+    let runs = plan_runs(&joined, params)?;
     report.timings.plan_ms = ms(t);
-    report.trims = runs
-        .windows(2)
-        .filter(|w| match (w[0].last(), w[1].first()) {
-            (Some(&a), Some(&b)) => (b - a).norm() > params.layer.trim_threshold_mm,
-            _ => false,
-        })
-        .count();
-    let all: Vec<Point> = runs.iter().flatten().copied().collect();
-    report.stitches = all.len();
-    report.stitch_lengths = StitchHistogram::from_runs(&runs);
-    report.thread_length_mm = runs
-        .iter()
-        .flat_map(|r| r.windows(2))
-        .map(|w| (w[1] - w[0]).norm())
-        .sum();
-    report.direction_error_deg = direction_error_runs(&runs, dir);
+    stitch_report(&mut report, &runs, dir, params);
     let flat: Vec<Point> = solved.lines.iter().flatten().copied().collect();
     let connectors = joined
         .tree

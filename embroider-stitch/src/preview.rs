@@ -9,11 +9,13 @@ use std::io::Write;
 
 use embroider_core::{BBox, Point, pt, require_positive};
 use image::{ImageEncoder, RgbImage};
+use tiny_skia::{PathBuilder, Pixmap, Transform};
 
 use crate::error::check_finite;
 use crate::{Command, Design, Error, placeholder_thread};
 
-/// Largest PNG preview, in pixels (about 150 MB of RGB).
+/// Largest PNG preview, in pixels (about 200 MB while it is drawn in RGBA, 150 MB of RGB
+/// after).
 pub const MAX_PREVIEW_PIXELS: u64 = 50_000_000;
 
 /// Parameters of [`render_svg`] and [`render_png`].
@@ -231,10 +233,11 @@ pub fn render_svg_with_connectors(
     Ok(())
 }
 
-/// Renders a PNG-ready preview: every stitch as an anti-aliased line of the thread's width
-/// with round ends, in stitching order, on the fabric colour, at `px_per_mm`. Pixel
-/// coverage is the distance from the pixel centre to the stitch (a one-pixel ramp at the
-/// thread's edge), so the result is deterministic.
+/// Renders a PNG-ready preview at `px_per_mm`, on the fabric colour: each run of
+/// consecutive stitches of one thread is one anti-aliased stroked path (tiny-skia) of the
+/// thread's width with round caps and joins, drawn in stitching order, so a joint between
+/// two stitches is covered once. Jumps are not drawn. The result is deterministic (the same
+/// bytes for the same design and parameters).
 pub fn render_png(design: &Design, params: &PreviewParams) -> Result<RgbImage, Error> {
     params.validate()?;
     let vb = view_box(design, params);
@@ -249,47 +252,51 @@ pub fn render_png(design: &Design, params: &PreviewParams) -> Result<RgbImage, E
         });
     }
     let (w, h) = (width as u32, height as u32);
-    let mut img = RgbImage::from_pixel(w, h, image::Rgb(params.fabric));
-    let r = params.thread_width_mm * s / 2.0;
-    let to_px = |p: Point| pt((p.x - vb.min.x) * s, (p.y - vb.min.y) * s);
+    let mut pixmap = Pixmap::new(w, h)
+        .ok_or_else(|| Error::Image(format!("cannot allocate a {w} x {h} pixel preview")))?;
+    let [r, g, b] = params.fabric;
+    pixmap.fill(tiny_skia::Color::from_rgba8(r, g, b, 255));
+    let stroke = tiny_skia::Stroke {
+        width: (params.thread_width_mm * s) as f32,
+        line_cap: tiny_skia::LineCap::Round,
+        line_join: tiny_skia::LineJoin::Round,
+        ..tiny_skia::Stroke::default()
+    };
+    // Pixel coordinates (f32, as tiny-skia draws), relative to the view box.
+    let to_px = |p: Point| (((p.x - vb.min.x) * s) as f32, ((p.y - vb.min.y) * s) as f32);
+    let mut paint = tiny_skia::Paint {
+        anti_alias: true,
+        ..tiny_skia::Paint::default()
+    };
     for st in strokes(design).iter().filter(|st| !st.jump) {
+        let mut path = PathBuilder::new();
+        let (x, y) = to_px(st.points[0]);
+        path.move_to(x, y);
         if st.points.len() == 1 {
-            let p = to_px(st.points[0]);
-            draw_segment(&mut img, p, p, r, st.rgb);
+            // A lone penetration: a zero-length line, which the round caps draw as a dot.
+            path.line_to(x, y);
         }
-        for seg in st.points.windows(2) {
-            draw_segment(&mut img, to_px(seg[0]), to_px(seg[1]), r, st.rgb);
+        for &p in &st.points[1..] {
+            let (x, y) = to_px(p);
+            path.line_to(x, y);
         }
+        let Some(path) = path.finish() else {
+            continue;
+        };
+        let [r, g, b] = st.rgb;
+        paint.set_color_rgba8(r, g, b, 255);
+        pixmap.stroke_path(&path, &paint, &stroke, Transform::identity(), None);
     }
-    Ok(img)
-}
-
-/// Blends a thick segment `a`-`b` (pixel coordinates, radius `r` px) into the image.
-fn draw_segment(img: &mut RgbImage, a: Point, b: Point, r: f64, rgb: [u8; 3]) {
-    let (w, h) = (img.width() as i64, img.height() as i64);
-    let reach = r + 1.0;
-    let x_lo = ((a.x.min(b.x) - reach).floor() as i64).max(0);
-    let x_hi = ((a.x.max(b.x) + reach).ceil() as i64).min(w - 1);
-    let y_lo = ((a.y.min(b.y) - reach).floor() as i64).max(0);
-    let y_hi = ((a.y.max(b.y) + reach).ceil() as i64).min(h - 1);
-    for y in y_lo..=y_hi {
-        for x in x_lo..=x_hi {
-            let c = pt(x as f64 + 0.5, y as f64 + 0.5);
-            let (_, q) = embroider_core::closest_on_segment(c, a, b);
-            let d = (c - q).norm();
-            // Full inside, a one-pixel ramp across the edge; a line thinner than a pixel
-            // covers at most its width.
-            let cov = (r + 0.5 - d).min(2.0 * r).clamp(0.0, 1.0);
-            if cov <= 0.0 {
-                continue;
-            }
-            let px = img.get_pixel_mut(x as u32, y as u32);
-            for (c, &t) in px.0.iter_mut().zip(&rgb) {
-                let old = f64::from(*c);
-                *c = (old + (f64::from(t) - old) * cov).round() as u8;
-            }
-        }
+    // The fabric is opaque, so every pixel is: premultiplied RGBA is plain RGBA, and
+    // dropping the alpha gives the RGB image (compacted in place, no second buffer).
+    let mut data = pixmap.take();
+    for i in 0..(w as usize * h as usize) {
+        data.copy_within(4 * i..4 * i + 3, 3 * i);
     }
+    data.truncate(3 * w as usize * h as usize);
+    data.shrink_to_fit();
+    RgbImage::from_raw(w, h, data)
+        .ok_or_else(|| Error::Image("preview buffer of the wrong size".to_string()))
 }
 
 /// Renders the PNG preview ([`render_png`]) and encodes it to `w`.

@@ -409,4 +409,35 @@ mod tests {
         let edge = img.get_pixel(40, 24).0;
         assert!(edge != [0, 0, 0] && edge != p.fabric, "{edge:?}");
     }
+
+    #[test]
+    fn png_covers_a_joint_once_and_draws_a_lone_stitch() {
+        // Edges mid-pixel (a 0.45 mm thread), where a joint blended twice came out darker:
+        // one stitch of 5 mm and two of 2.5 mm along the same line draw the same pixels.
+        let p = PreviewParams {
+            thread_width_mm: 0.45,
+            ..PreviewParams::default()
+        };
+        let line = |points: &[Point]| {
+            let mut d = Design::default();
+            d.jump_to(points[0]);
+            for &q in points {
+                d.stitch_to(q);
+            }
+            d.end();
+            render_png(&d, &p).unwrap()
+        };
+        let one = line(&[pt(0.0, 0.0), pt(5.0, 0.0)]);
+        let two = line(&[pt(0.0, 0.0), pt(2.5, 0.0), pt(5.0, 0.0)]);
+        let most = one
+            .pixels()
+            .zip(two.pixels())
+            .flat_map(|(a, b)| a.0.iter().zip(b.0).map(|(x, y)| x.abs_diff(y)))
+            .max();
+        assert!(most <= Some(1), "{most:?}");
+        // A lone penetration is a dot of the thread's width.
+        let dot = line(&[pt(1.0, 1.0)]);
+        assert_eq!(dot.get_pixel(22, 22).0, [0, 0, 0]);
+        assert_eq!(dot.get_pixel(2, 2).0, p.fabric);
+    }
 }

@@ -66,6 +66,40 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
     })
 }
 
+/// The SIMD level the floating-point kernels (faer, pulp) dispatch to on this CPU: the
+/// pipeline gives the same bits for any thread count, but a CPU with other vector units
+/// may round differently, so the exact digest is only compared on the level it was
+/// blessed on.
+fn simd_level() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // pulp and faer use AVX2 and FMA where present (AVX-512 only on nightly builds).
+        if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+            return "x86_64-avx2";
+        }
+        "x86_64"
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        std::env::consts::ARCH
+    }
+}
+
+/// The value of `key` among `pairs`.
+fn get<'a>(pairs: &[(&'a str, &'a str)], key: &str) -> Option<&'a str> {
+    pairs.iter().find(|(k, _)| *k == key).map(|&(_, v)| v)
+}
+
+/// The `key value` pairs of a digest line.
+fn fields(line: &str) -> Vec<(&str, &str)> {
+    let words: Vec<&str> = line.split_whitespace().collect();
+    words
+        .chunks(2)
+        .filter(|c| c.len() == 2)
+        .map(|c| (c[0], c[1]))
+        .collect()
+}
+
 #[test]
 fn demo_dst_matches_its_digest() {
     let design = demo(100.0);
@@ -73,11 +107,12 @@ fn demo_dst_matches_its_digest() {
     Format::Dst.write(&design, &mut dst).unwrap();
     let counts = design.counts();
     let line = format!(
-        "fnv1a64 {:016x} bytes {} stitches {} colour-changes {}\n",
+        "fnv1a64 {:016x} bytes {} stitches {} colour-changes {} simd {}\n",
         fnv1a64(&dst),
         dst.len(),
         counts.stitches,
-        counts.color_changes
+        counts.color_changes,
+        simd_level()
     );
     let path = golden("demo-100mm.dst.digest");
     if bless() {
@@ -86,6 +121,28 @@ fn demo_dst_matches_its_digest() {
     }
     let want = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("{}: {e} (create it with {BLESS})", path.display()));
+    let (w, n) = (fields(&want), fields(&line));
+    if get(&w, "simd") != get(&n, "simd") {
+        // Another CPU: the same design up to rounding, so the same colour changes and
+        // nearly the same stitch count.
+        eprintln!(
+            "golden: blessed on {:?}, this CPU is {}: comparing counts, not bytes",
+            get(&w, "simd"),
+            simd_level()
+        );
+        assert_eq!(get(&w, "colour-changes"), get(&n, "colour-changes"));
+        let stitches = |f: &[(&str, &str)]| -> f64 {
+            get(f, "stitches")
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0.0)
+        };
+        let (a, b) = (stitches(&w), stitches(&n));
+        assert!(
+            (a - b).abs() <= 0.01 * a,
+            "the demo's stitch count moved from {a} to {b}: {BLESS} if intended"
+        );
+        return;
+    }
     if want != line {
         let out = actual("demo-100mm.dst");
         std::fs::write(&out, &dst).unwrap();

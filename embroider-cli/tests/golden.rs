@@ -197,13 +197,22 @@ fn demo_preview_matches_its_golden() {
     }
     let n = differing(&want, &img);
     let total = (img.width() * img.height()) as usize;
-    if n as f64 > MAX_DIFFERING * total as f64 {
+    // On a CPU of another SIMD level than the goldens' (see `simd_level`) the design may
+    // move by rounding: a looser bound there, still far below what a changed stage moves.
+    let digest = std::fs::read_to_string(golden("demo-100mm.dst.digest")).unwrap_or_default();
+    let max = if get(&fields(&digest), "simd") == Some(simd_level()) {
+        MAX_DIFFERING
+    } else {
+        eprintln!("golden: another SIMD level than the goldens': preview bound 3 %");
+        0.03
+    };
+    if n as f64 > max * total as f64 {
         save();
         panic!(
             "the demo's preview differs from {}: {n} of {total} pixels by more than {LEVELS} \
              levels (at most {:.1} % may): {hint}",
             path.display(),
-            MAX_DIFFERING * 100.0
+            max * 100.0
         );
     }
 }

@@ -21,7 +21,8 @@ pub const MAX_PREVIEW_PIXELS: u64 = 50_000_000;
 /// Parameters of [`render_svg`] and [`render_png`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct PreviewParams {
-    /// Drawn width of a thread, in mm. Default: 0.4 mm (the paper's thread width, section 4.3).
+    /// Drawn width of a thread, in mm. Default: [`embroider_core::DEFAULT_THREAD_WIDTH_MM`],
+    /// 0.4 mm; draw with the width the design was planned for.
     pub thread_width_mm: f64,
     /// PNG scale, in pixels per mm. Default: 10 px/mm.
     pub px_per_mm: f64,
@@ -36,7 +37,7 @@ pub struct PreviewParams {
 impl Default for PreviewParams {
     fn default() -> PreviewParams {
         PreviewParams {
-            thread_width_mm: 0.4,
+            thread_width_mm: embroider_core::DEFAULT_THREAD_WIDTH_MM,
             px_per_mm: 10.0,
             fabric: [0xF4, 0xEF, 0xE1],
             margin_mm: 2.0,
@@ -161,7 +162,7 @@ pub fn render_svg(design: &Design, params: &PreviewParams, w: impl Write) -> Res
 /// [`render_svg`], with `connectors` (segments in the design's coordinates, such as
 /// `embroider_cli::PipelineOutput::connectors`) drawn over the stitches in their own group,
 /// `<g id="connectors">`, a thin magenta line each, so a viewer can show or hide them
-/// (issue 13). No group without connectors.
+/// (the hops that join lines, which a viewer looks for first). No group without connectors.
 pub fn render_svg_with_connectors(
     design: &Design,
     connectors: &[[Point; 2]],

@@ -56,7 +56,8 @@ fn solvers(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("faer-amd-refactor", n), &a, |b, a| {
             b.iter(|| s.refactor(black_box(a)).unwrap())
         });
-        // The numeric phase alone, ours (parallel over subtrees) against faer's, on the same
+        // The numeric phase alone, ours (parallel over subtrees) against faer's (on the
+        // rayon pool's threads too, then on one; its scratch kept across calls), on the same
         // symbolic analysis and stored values.
         let mut vals = vec![0.0; s.stored_len()];
         for (k, v) in a.values().enumerate() {
@@ -68,6 +69,10 @@ fn solvers(c: &mut Criterion) {
         let mut faer = FaerNumeric::analyse(&a).unwrap();
         assert_eq!(faer.values(&a), vals, "the same stored values");
         g.bench_with_input(BenchmarkId::new("numeric-faer", n), &vals, |b, vals| {
+            b.iter(|| faer.refactor_values(black_box(vals)).unwrap())
+        });
+        let mut faer = faer.sequential();
+        g.bench_with_input(BenchmarkId::new("numeric-faer-seq", n), &vals, |b, vals| {
             b.iter(|| faer.refactor_values(black_box(vals)).unwrap())
         });
     }

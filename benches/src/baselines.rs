@@ -121,16 +121,32 @@ impl NalgebraSpd {
     }
 }
 
-/// faer's own (sequential) numeric phase on the symbolic analysis [`SpdSolver`](embroider_core::SpdSolver) makes: AMD
+/// faer's own numeric phase on the symbolic analysis [`SpdSolver::new`](embroider_core::SpdSolver::new) makes: AMD
 /// ordering, supernodal forced, the lower triangle in (column, row) order with duplicates
 /// summed, so its stored values are laid out as `SpdSolver`'s (see [`SpdSolver::slots`](embroider_core::SpdSolver::slots)).
-#[derive(Debug)]
+/// Run as a fair baseline: `Par::rayon(0)` (every thread of the current rayon pool, as ours
+/// uses; [`FaerNumeric::sequential`] for `Par::Seq`) and one scratch buffer kept across
+/// refactorisations (reallocated only when the thread count changes).
 pub struct FaerNumeric {
     symbolic: SymbolicCholesky<usize>,
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
     l_values: Vec<f64>,
     n: usize,
+    /// faer's scratch and the thread count it was sized for.
+    scratch: Option<(usize, faer::dyn_stack::MemBuffer)>,
+    /// `Par::Seq` instead of `Par::rayon(0)`.
+    seq: bool,
+}
+
+impl std::fmt::Debug for FaerNumeric {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FaerNumeric")
+            .field("n", &self.n)
+            .field("stored", &self.row_idx.len())
+            .field("factor_nnz", &self.l_values.len())
+            .finish_non_exhaustive()
+    }
 }
 
 impl FaerNumeric {
@@ -173,7 +189,14 @@ impl FaerNumeric {
             col_ptr,
             row_idx,
             n,
+            scratch: None,
+            seq: false,
         })
+    }
+
+    /// The same, with faer's numeric phase on one thread (`Par::Seq`).
+    pub fn sequential(self) -> FaerNumeric {
+        FaerNumeric { seq: true, ..self }
     }
 
     /// The stored (summed) values of `matrix`, in this solver's layout.
@@ -187,8 +210,8 @@ impl FaerNumeric {
         vals
     }
 
-    /// faer's numeric factorisation of the stored values `vals` (scratch allocated per call,
-    /// as before the move).
+    /// faer's numeric factorisation of the stored values `vals`, on all the threads of the
+    /// current rayon pool, in the scratch buffer of the previous call.
     pub fn refactor_values(&mut self, vals: &[f64]) -> Result<(), Error> {
         use faer::dyn_stack::{MemBuffer, MemStack};
         use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
@@ -205,11 +228,19 @@ impl FaerNumeric {
             &self.row_idx,
         );
         let a = SparseColMatRef::new(sym, vals);
-        let par = faer::Par::Seq;
-        let mut buf = MemBuffer::new(
-            self.symbolic
-                .factorize_numeric_llt_scratch::<f64>(par, Default::default()),
-        );
+        let par = if self.seq {
+            faer::Par::Seq
+        } else {
+            faer::Par::rayon(0)
+        };
+        let threads = par.degree();
+        if self.scratch.as_ref().is_none_or(|(t, _)| *t != threads) {
+            let req = self
+                .symbolic
+                .factorize_numeric_llt_scratch::<f64>(par, Default::default());
+            self.scratch = Some((threads, MemBuffer::new(req)));
+        }
+        let (_, buf) = self.scratch.as_mut().expect("scratch was just made");
         self.symbolic
             .factorize_numeric_llt(
                 &mut self.l_values,
@@ -217,13 +248,18 @@ impl FaerNumeric {
                 faer::Side::Lower,
                 Default::default(),
                 par,
-                MemStack::new(&mut buf),
+                MemStack::new(buf),
                 Default::default(),
             )
             .map_err(|_| Error::Solver {
                 reason: "the system is not positive definite",
             })?;
         Ok(())
+    }
+
+    /// The factor's values, in faer's layout (as `SpdSolver`'s).
+    pub fn l_values(&self) -> &[f64] {
+        &self.l_values
     }
 
     /// Number of stored values of the matrix.

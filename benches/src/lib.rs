@@ -86,6 +86,56 @@ pub fn feather(size_mm: f64) -> Option<embroider_fields::LabelmeDesign> {
         .ok()
 }
 
+/// The regulariser of the feather's largest layer at `size_mm` (when the shared fixtures
+/// are there): each region's background layer built as the pipeline builds it (its stroke
+/// field turned by the background angle, density `1 / b`, the pipeline's trade-off), the
+/// one with the most unknowns, with its region number.
+pub fn feather_largest_layer(size_mm: f64) -> Option<(u32, embroider_core::Regularizer)> {
+    use embroider_cli::PipelineParams;
+    use embroider_core::{
+        EngineParams, RegularizeParams, Regularizer, Rotated, Weights, streamlines,
+    };
+    use embroider_fields::StrokeField;
+    let design = feather(size_mm)?;
+    let params = PipelineParams {
+        size_mm,
+        ..PipelineParams::default()
+    };
+    let b = params.thread_mm;
+    let mut best: Option<(u32, Regularizer)> = None;
+    for r in &design.regions {
+        let field = StrokeField::build(&r.region, &r.strokes, &params.field).ok()?;
+        let dir = Rotated::new(
+            |p: Point| embroider_core::DirectionField::direction(&field, p),
+            params.background_angle_deg.to_radians(),
+        );
+        let den = |_: Point| Some(1.0 / b);
+        let engine = EngineParams {
+            thread_width_mm: b,
+            ..EngineParams::default()
+        };
+        let traced = streamlines(&r.region, &dir, &den, &engine).ok()?.lines;
+        let lines: Vec<Vec<Point>> = traced
+            .into_iter()
+            .map(|l| l.points)
+            .filter(|p| p.len() >= 2)
+            .collect();
+        let reg_params = RegularizeParams {
+            thread_width_mm: b,
+            weights: Weights::from_trade_off(params.trade_off),
+            ..RegularizeParams::default()
+        };
+        let reg = Regularizer::new(&r.region, &lines, &dir, &den, &reg_params).ok()?;
+        if best
+            .as_ref()
+            .is_none_or(|(_, old)| reg.unknowns() > old.unknowns())
+        {
+            best = Some((r.number, reg));
+        }
+    }
+    best
+}
+
 /// A smooth flow for engine benches: the direction turns gently along the region (about
 /// 23 degrees over `length_mm` in y); the density swings between `a0` and `a1` lines per mm
 /// as a sine of x with period `period_mm`, so lines start and end throughout.

@@ -4,8 +4,10 @@
 //!
 //! Why not faer's own numeric phase: it walks the supernodes one after another, and on the
 //! regulariser's systems (thousands of supernodes of one to a few columns) its time goes to
-//! per-update overhead rather than arithmetic; it also re-permutes `A` and recomputes its
-//! scratch size on every call. Measured in docs/benchmarks.md.
+//! per-update overhead rather than arithmetic; it also re-permutes `A` on every call, and
+//! its `Par::rayon` parallelises only inside the dense kernels of wide supernodes. Measured
+//! against it with its scratch kept and the same symbolic analysis, sequential and on the
+//! rayon pool, in docs/benchmarks.md ("Sparse solvers").
 //!
 //! The scheme is the classic left-looking one: a supernode gathers the updates of the
 //! descendants whose patterns reach its columns, then factors its dense block. A supernode

@@ -242,7 +242,6 @@ fn nodes_len_is_large(len: usize, n: usize) -> bool {
 mod tests {
     use super::*;
     use crate::geom::pt;
-    use faer::sparse::linalg::cholesky::SymbolicCholeskyRaw;
 
     /// The 5-point Laplacian of an `m x m` grid plus a small diagonal shift.
     fn grid_system(m: usize) -> (SymmetricBuilder, Vec<Point>) {
@@ -360,7 +359,9 @@ mod tests {
     /// Our numeric phase gives faer's factor, value for value, on supernodes of every size
     /// (the grids and the denser random matrices exercise the dense-product updates).
     #[test]
+    #[cfg(not(feature = "faer-numeric"))]
     fn numeric_phase_matches_faer() {
+        use faer::sparse::linalg::cholesky::SymbolicCholeskyRaw;
         let mut cases: Vec<SymmetricBuilder> = vec![grid_system(3).0, grid_system(60).0];
         for (k, &(n, extra)) in [(2, 1), (17, 2), (300, 1), (1000, 3), (2500, 6)]
             .iter()
@@ -522,8 +523,11 @@ mod tests {
 #[derive(Debug)]
 pub struct SpdSolver {
     symbolic: faer::sparse::linalg::cholesky::SymbolicCholesky<usize>,
-    /// Our numeric phase (see [`crate::cholesky`]); `None` for the simplicial case.
+    /// Our numeric phase (see [`crate::cholesky`]); `None` for the simplicial case (and
+    /// with the feature `faer-numeric`).
     numeric: Option<Supernodal>,
+    /// faer's scratch for its numeric phase, made at its first use and kept.
+    scratch: Option<Scratch>,
     l_values: Vec<f64>,
     /// CSC (lower triangle) of A, to refactor with new values.
     col_ptr: Vec<usize>,
@@ -531,6 +535,15 @@ pub struct SpdSolver {
     /// For each builder entry, its slot in the CSC values (for `refactor`).
     slot: Vec<usize>,
     n: usize,
+}
+
+/// faer's scratch buffer, which is not `Debug`.
+struct Scratch(faer::dyn_stack::MemBuffer);
+
+impl std::fmt::Debug for Scratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Scratch")
+    }
 }
 
 impl SpdSolver {
@@ -642,8 +655,10 @@ impl SpdSolver {
             reason: "out of memory in the symbolic factorisation",
         })?;
         // faer keeps tiny systems simplicial whatever the threshold; those are refactored by
-        // faer itself.
+        // faer itself (and everything with the feature `faer-numeric`, for the comparison in
+        // docs/benchmarks.md).
         let numeric = match symbolic.raw() {
+            _ if cfg!(feature = "faer-numeric") => None,
             SymbolicCholeskyRaw::Supernodal(raw) => Some(Supernodal::new(
                 raw,
                 symbolic.perm().map(|p| p.arrays().1),
@@ -655,6 +670,7 @@ impl SpdSolver {
         let s = SpdSolver {
             l_values: vec![0.0; symbolic.len_val()],
             numeric,
+            scratch: None,
             symbolic,
             col_ptr,
             row_idx,
@@ -716,7 +732,8 @@ impl SpdSolver {
         Ok(())
     }
 
-    /// faer's own numeric phase.
+    /// faer's own numeric phase, sequential (`Par::rayon` measured no faster on our
+    /// systems, docs/benchmarks.md), in the scratch buffer of the previous call.
     fn faer_factor(&mut self, vals: &[f64]) -> Result<(), Error> {
         use faer::dyn_stack::{MemBuffer, MemStack};
         use faer::sparse::SparseColMatRef;
@@ -730,10 +747,12 @@ impl SpdSolver {
         );
         let a = SparseColMatRef::new(sym, vals);
         let par = faer::Par::Seq;
-        let mut buf = MemBuffer::new(
-            self.symbolic
-                .factorize_numeric_llt_scratch::<f64>(par, Default::default()),
-        );
+        let symbolic = &self.symbolic;
+        let Scratch(buf) = self.scratch.get_or_insert_with(|| {
+            Scratch(MemBuffer::new(
+                symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+            ))
+        });
         self.symbolic
             .factorize_numeric_llt(
                 &mut self.l_values,
@@ -741,7 +760,7 @@ impl SpdSolver {
                 faer::Side::Lower,
                 Default::default(),
                 par,
-                MemStack::new(&mut buf),
+                MemStack::new(buf),
                 Default::default(),
             )
             .map_err(|_| Error::Solver {

@@ -494,12 +494,8 @@ struct VertexGrid {
 impl VertexGrid {
     /// Cells `cell` mm wide over the vertices' box (at most 4096 per axis).
     fn new(pos: &[Point], cell: f64) -> VertexGrid {
-        let mut lo = pos[0];
-        let mut hi = pos[0];
-        for p in pos {
-            lo = pt(lo.x.min(p.x), lo.y.min(p.y));
-            hi = pt(hi.x.max(p.x), hi.y.max(p.y));
-        }
+        let b = embroider_core::BBox::from_points(pos).expect("the join has vertices");
+        let (lo, hi) = (b.min, b.max);
         let nx = (((hi.x - lo.x) / cell) as usize + 1).min(4096);
         let ny = (((hi.y - lo.y) / cell) as usize + 1).min(4096);
         let mut g = VertexGrid {

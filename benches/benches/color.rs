@@ -63,10 +63,7 @@ fn color(c: &mut Criterion) {
     g.bench_function("tone/1mpx", |b| {
         b.iter(|| extract_tone(black_box(&img), black_box(&region), &params).unwrap())
     });
-    let plain = ToneParams {
-        bilateral: None,
-        ..Default::default()
-    };
+    let plain = ToneParams::DEFAULT.with_bilateral(None);
     g.bench_function("tone/1mpx-no-bilateral", |b| {
         b.iter(|| extract_tone(black_box(&img), black_box(&region), &plain).unwrap())
     });

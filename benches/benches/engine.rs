@@ -28,11 +28,9 @@ fn engine(c: &mut Criterion) {
     // Series in the number of lines: the same region, grid and step, with the density
     // scaled up (as a thinner thread would), so each line keeps its length.
     for scale in [0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0] {
-        let p = EngineParams {
-            grid_spacing_mm: Some(0.4),
-            step_mm: Some(0.2),
-            ..EngineParams::default()
-        };
+        let p = EngineParams::DEFAULT
+            .with_grid_spacing_mm(Some(0.4))
+            .with_step_mm(Some(0.2));
         let scaled = BenchFlow {
             a0: 0.5 * scale,
             a1: 2.5 * scale,

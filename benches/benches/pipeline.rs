@@ -18,10 +18,7 @@ fn pipeline(c: &mut Criterion) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../shared/fixtures/feather/feather.json");
     if let Ok(doc) = embroider_fields::LabelmeDocument::from_path(&path) {
-        let params = PipelineParams {
-            size_mm: 99.0,
-            ..PipelineParams::default()
-        };
+        let params = PipelineParams::default().with_size_mm(99.0);
         g.bench_function("feather-99mm/convert", |b| {
             b.iter(|| convert(black_box(&doc), &params, &mut |_| {}).unwrap())
         });

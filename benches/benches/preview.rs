@@ -9,17 +9,11 @@ use std::hint::black_box;
 
 fn preview(c: &mut Criterion) {
     let demo = demo_document().expect("the demo design builds");
-    let params = PipelineParams {
-        size_mm: 100.0,
-        ..PipelineParams::default()
-    };
+    let params = PipelineParams::default().with_size_mm(100.0);
     let design = convert(&demo, &params, &mut |_| {})
         .expect("the demo design converts")
         .design;
-    let preview = PreviewParams {
-        thread_width_mm: params.thread_mm,
-        ..PreviewParams::default()
-    };
+    let preview = PreviewParams::DEFAULT.with_thread_width_mm(params.thread_mm);
     let mut g = c.benchmark_group("preview");
     g.sample_size(10);
     g.bench_function("demo-100mm/render_png", |b| {

@@ -5,7 +5,8 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use embroider_benches::baselines::{FaerNumeric, NalgebraSpd};
-use embroider_core::{Point, SpdSolver, SymmetricBuilder, pt};
+use embroider_core::internals::{SpdSolver, SymmetricBuilder};
+use embroider_core::{Point, pt};
 use std::hint::black_box;
 
 /// `|L u|^2 + |u|^2` on an `m x m` grid, L the 5-point graph Laplacian.

@@ -3,7 +3,9 @@
 //! numeric phase on the symbolic analysis `SpdSolver` uses. They live here, not in
 //! `embroider-core`, so no user's build carries them.
 
-use embroider_core::{Error, Point, SymmetricBuilder, adjacency, nested_dissection};
+use embroider_core::{Error, Point};
+
+use embroider_core::internals::{SymmetricBuilder, adjacency, nested_dissection};
 use faer::sparse::linalg::cholesky::SymbolicCholesky;
 use nalgebra::DMatrix;
 use nalgebra_sparse::CscMatrix;
@@ -11,8 +13,8 @@ use nalgebra_sparse::factorization::CscCholesky;
 use nalgebra_sparse::pattern::SparsityPattern;
 
 /// nalgebra-sparse's Cholesky behind an optional nested dissection permutation `P`
-/// (`P A P^T = L L^T`): the design card's choice, measured against [`SpdSolver`](embroider_core::SpdSolver) in
-/// `benches/benches/sparse.rs`; see docs/benchmarks.md.
+/// (`P A P^T = L L^T`): the design card's choice, measured against embroider-core's
+/// `SpdSolver` in `benches/benches/sparse.rs`; see docs/benchmarks.md.
 #[derive(Debug, Clone)]
 pub struct NalgebraSpd {
     /// `perm[new] = old`.
@@ -121,9 +123,9 @@ impl NalgebraSpd {
     }
 }
 
-/// faer's own numeric phase on the symbolic analysis [`SpdSolver::new`](embroider_core::SpdSolver::new) makes: AMD
+/// faer's own numeric phase on the symbolic analysis [`SpdSolver::new`](embroider_core::internals::SpdSolver::new) makes: AMD
 /// ordering, supernodal forced, the lower triangle in (column, row) order with duplicates
-/// summed, so its stored values are laid out as `SpdSolver`'s (see [`SpdSolver::slots`](embroider_core::SpdSolver::slots)).
+/// summed, so its stored values are laid out as `SpdSolver`'s (see [`SpdSolver::slots`](embroider_core::internals::SpdSolver::slots)).
 /// Run as a fair baseline: `Par::rayon(0)` (every thread of the current rayon pool, as ours
 /// uses; [`FaerNumeric::sequential`] for `Par::Seq`) and one scratch buffer kept across
 /// refactorisations (reallocated only when the thread count changes).
@@ -271,7 +273,8 @@ impl FaerNumeric {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use embroider_core::{SpdSolver, pt};
+    use embroider_core::internals::SpdSolver;
+    use embroider_core::pt;
 
     /// The 5-point Laplacian of an `m x m` grid plus a small diagonal shift.
     fn grid_system(m: usize) -> (SymmetricBuilder, Vec<Point>) {

@@ -82,7 +82,7 @@ pub fn feather(size_mm: f64) -> Option<embroider_fields::LabelmeDesign> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../shared/fixtures/feather/feather.json");
     let doc = embroider_fields::LabelmeDocument::from_path(&path).ok()?;
-    doc.to_design(&embroider_fields::DesignOptions { size_mm })
+    doc.to_design(&embroider_fields::DesignOptions::DEFAULT.with_size_mm(size_mm))
         .ok()
 }
 
@@ -97,10 +97,7 @@ pub fn feather_largest_layer(size_mm: f64) -> Option<(u32, embroider_core::Regul
     };
     use embroider_fields::StrokeField;
     let design = feather(size_mm)?;
-    let params = PipelineParams {
-        size_mm,
-        ..PipelineParams::default()
-    };
+    let params = PipelineParams::default().with_size_mm(size_mm);
     let b = params.thread_mm;
     let mut best: Option<(u32, Regularizer)> = None;
     for r in &design.regions {
@@ -110,21 +107,16 @@ pub fn feather_largest_layer(size_mm: f64) -> Option<(u32, embroider_core::Regul
             params.background_angle_deg.to_radians(),
         );
         let den = |_: Point| Some(1.0 / b);
-        let engine = EngineParams {
-            thread_width_mm: b,
-            ..EngineParams::default()
-        };
+        let engine = EngineParams::DEFAULT.with_thread_width_mm(b);
         let traced = streamlines(&r.region, &dir, &den, &engine).ok()?.lines;
         let lines: Vec<Vec<Point>> = traced
             .into_iter()
             .map(|l| l.points)
             .filter(|p| p.len() >= 2)
             .collect();
-        let reg_params = RegularizeParams {
-            thread_width_mm: b,
-            weights: Weights::from_trade_off(params.trade_off),
-            ..RegularizeParams::default()
-        };
+        let reg_params = RegularizeParams::DEFAULT
+            .with_thread_width_mm(b)
+            .with_weights(Weights::from_trade_off(params.trade_off));
         let reg = Regularizer::new(&r.region, &lines, &dir, &den, &reg_params).ok()?;
         if best
             .as_ref()

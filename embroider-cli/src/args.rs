@@ -193,16 +193,15 @@ impl ConvertArgs {
             path => Palette::Custom(read_palette(path)?),
         };
         let defaults = PipelineParams::default();
-        let params = PipelineParams {
-            size_mm: self.size_mm,
-            thread_mm: self.thread_mm,
-            trade_off: self.trade_off.unwrap_or(defaults.trade_off),
-            palette,
-            max_threads: self.max_threads,
-            background_angle_deg: self.background_angle,
-            max_connector_mm: self.max_connector_mm,
-            ..defaults
-        };
+        let trade_off = self.trade_off.unwrap_or(defaults.trade_off);
+        let params = defaults
+            .with_size_mm(self.size_mm)
+            .with_thread_mm(self.thread_mm)
+            .with_trade_off(trade_off)
+            .with_palette(palette)
+            .with_max_threads(self.max_threads)
+            .with_background_angle_deg(self.background_angle)
+            .with_max_connector_mm(self.max_connector_mm);
         validate(&params, &self.design.display().to_string())?;
         Ok(params)
     }
@@ -222,10 +221,7 @@ impl ConvertArgs {
 impl DemoArgs {
     /// The library parameters of the demo: the defaults at `--size-mm`, validated.
     pub fn params(&self) -> anyhow::Result<PipelineParams> {
-        let params = PipelineParams {
-            size_mm: self.size_mm,
-            ..PipelineParams::default()
-        };
+        let params = PipelineParams::default().with_size_mm(self.size_mm);
         validate(&params, &self.out.display().to_string())?;
         Ok(params)
     }

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+
 use embroider_cli::{
     PipelineOutput, PipelineParams, Progress, StitchHistogram, convert, demo_document,
 };
@@ -110,9 +111,7 @@ fn run_convert(a: &ConvertArgs) -> anyhow::Result<()> {
     let compare = match &a.preview_compare {
         None => None,
         Some(p) => {
-            let design = doc.to_design(&DesignOptions {
-                size_mm: params.size_mm,
-            })?;
+            let design = doc.to_design(&DesignOptions::DEFAULT.with_size_mm(params.size_mm))?;
             let image = embroider_color::decode_image(&design.image_bytes()?)?;
             let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
             for r in &design.regions {
@@ -225,10 +224,7 @@ fn write_all(
     );
     let design = &out.design;
     // Previews draw threads as wide as the design was planned for (--thread-mm).
-    let preview = PreviewParams {
-        thread_width_mm: out.report.thread_mm,
-        ..PreviewParams::default()
-    };
+    let preview = PreviewParams::DEFAULT.with_thread_width_mm(out.report.thread_mm);
     let preview = &preview;
     let mut jobs: Vec<Job<'_>> = Vec::new();
     if let Some(p) = extras.preview {

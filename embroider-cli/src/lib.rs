@@ -17,10 +17,7 @@
 //! use embroider_stitch::Format;
 //!
 //! let doc = demo_document()?;
-//! let params = PipelineParams {
-//!     size_mm: 20.0,
-//!     ..PipelineParams::default()
-//! };
+//! let params = PipelineParams::default().with_size_mm(20.0);
 //! let out = convert(&doc, &params, &mut |_| {})?;
 //! assert_eq!(out.report.regions.len(), 2);
 //! let mut dst = Vec::new();
@@ -54,10 +51,18 @@ pub use error::{Error, RegionError};
 pub use metrics::{
     CountsReport, HISTOGRAM_BIN_MM, HISTOGRAM_BINS, LONG_STITCH_MM, LayerReport, LayerTimings,
     RegionReport, Report, SHORT_STITCH_MM, Stats, StitchHistogram, ThreadReport, Timings,
-    density_error, direction_error,
 };
 pub use pipeline::{
     BYTES_PER_AREA_CELL, BYTES_PER_GRID_CELL, DEFAULT_PALETTE, DEFAULT_TRADE_OFF, MAX_CONNECTOR_MM,
     MEMORY_BUDGET_BYTES, Palette, PipelineOutput, PipelineParams, Progress, SewingOrder,
     WorkEstimate, convert, estimate_work,
 };
+/// The crates the pipeline composes, re-exported so callers name the same versions.
+pub use {embroider_color, embroider_core, embroider_fields, embroider_stitch};
+
+/// The report's error measures, shared with the binary's tests and the benchmarks. Public
+/// only for them, with no stability promise.
+#[doc(hidden)]
+pub mod internals {
+    pub use crate::metrics::{density_error, direction_error};
+}

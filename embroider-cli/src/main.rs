@@ -53,7 +53,7 @@ fn one_line(e: &anyhow::Error) -> String {
     let line = line.replace(['\n', '\r'], " ");
     // A last guard: the messages quote user values already shortened, but never print an
     // unbounded line.
-    embroider_fields::shorten_to(&line, 2000).into_owned()
+    embroider_fields::internals::shorten_to(&line, 2000).into_owned()
 }
 
 #[cfg(test)]

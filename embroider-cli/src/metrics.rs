@@ -7,10 +7,10 @@
 //! Everything here is plain data that serialises to JSON with serde; the CLI writes it with
 //! `--report` and `--json`. Timings are the only values that change from run to run.
 
-use embroider_core::{DensityEdge, DirectionField, Point};
+use embroider_core::{DensityEdge, DirectionField, EngineStats, Point};
 use serde::Serialize;
 
-use embroider_stitch::{Command, Design};
+use embroider_stitch::{Command, Design, JoinedPath};
 
 /// Stitches shorter than this, in mm, break the thread and nest (see `docs/stitching.md`).
 pub const SHORT_STITCH_MM: f64 = 0.3;
@@ -247,6 +247,47 @@ pub struct LayerReport {
     pub stitch_lengths: StitchHistogram,
     /// Per-stage wall time.
     pub timings: LayerTimings,
+}
+
+impl LayerReport {
+    /// The report of a layer just traced, before any regularisation, joining or stitches.
+    pub(crate) fn traced(
+        layer: &'static str,
+        stats: &EngineStats,
+        lines: usize,
+        timings: LayerTimings,
+    ) -> LayerReport {
+        LayerReport {
+            layer,
+            sources: stats.interior_sources + stats.boundary_sources,
+            sinks: stats.sinks,
+            lines,
+            stitches: 0,
+            thread_length_mm: 0.0,
+            direction_error_deg: Default::default(),
+            density_error: Default::default(),
+            connector_length_mm: 0.0,
+            connectors: 0,
+            longest_connector_mm: 0.0,
+            connector_share: 0.0,
+            trims: 0,
+            jumps: 0,
+            stitch_lengths: StitchHistogram::default(),
+            timings,
+        }
+    }
+
+    /// Records the connectors of the joined path (paper section 4.1).
+    pub(crate) fn record_join(&mut self, joined: &JoinedPath) {
+        self.connector_length_mm = joined.connector_length_mm;
+        self.connectors = joined.connectors;
+        self.longest_connector_mm = joined.longest_connector_mm;
+        let path_mm = joined.connector_length_mm + joined.line_length_mm;
+        if path_mm > 0.0 {
+            self.connector_share = joined.connector_length_mm / path_mm;
+        }
+        self.jumps = joined.jumps;
+    }
 }
 
 /// One thread of the design.

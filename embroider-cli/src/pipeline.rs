@@ -16,12 +16,13 @@
 use std::time::Instant;
 
 use embroider_color::{
-    BudgetParams, Catalogue, LookParams, Prediction, RegionLook, RgbImage, ThreadColor as _,
-    ThreadSource, ToneParams, choose_threads, decode_image_named,
+    BudgetParams, Catalogue, LookParams, Prediction, RegionLook, RgbImage, ThreadAssignment,
+    ThreadColor as _, ThreadSource, ToneParams, choose_threads, decode_image_named,
 };
+use embroider_core::internals::{require_positive, require_range};
 use embroider_core::{
     DensityField, DirectionField, EngineParams, Point, Region, RegularizeParams, Regularizer,
-    Rotated, Weights, require_positive, require_range, streamlines,
+    Rotated, Weights, streamlines,
 };
 use embroider_fields::{
     DesignOptions, DesignRegion, ImageSource, LabelmeDesign, LabelmeDocument, PixelTransform,
@@ -30,7 +31,8 @@ use embroider_fields::{
 use rayon::prelude::*;
 
 use embroider_stitch::{
-    Design, JoinEdgeKind, JoinParams, LayerParams, PlanParams, add_layer, join_lines, plan_stitches,
+    Design, JoinEdgeKind, JoinParams, JoinedPath, LayerParams, PlanParams, add_layer, join_lines,
+    plan_stitches,
 };
 
 use crate::metrics::{
@@ -176,6 +178,7 @@ pub fn estimate_work(
 
 /// Parameters of [`convert`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct PipelineParams {
     /// Longest side of the regions' bounding box, in mm. Default: 100 mm (the authors'
     /// convention); allowed 1 to 2000 mm.
@@ -254,17 +257,34 @@ impl Default for PipelineParams {
     }
 }
 
+embroider_core::setters!(non_const PipelineParams {
+    with_size_mm => size_mm: f64,
+    with_thread_mm => thread_mm: f64,
+    with_trade_off => trade_off: f64,
+    with_palette => palette: Palette,
+    with_max_threads => max_threads: usize,
+    with_background_angle_deg => background_angle_deg: f64,
+    with_order => order: SewingOrder,
+    with_tone => tone: ToneParams,
+    with_look_mm => look_mm: f64,
+    with_look => look: LookParams,
+    with_field => field: StrokeFieldParams,
+    with_plan => plan: PlanParams,
+    with_layer => layer: LayerParams,
+    with_memory_budget_bytes => memory_budget_bytes: u64,
+    with_max_connector_mm => max_connector_mm: f64,
+});
+
 impl PipelineParams {
     /// Rejects NaN, zero, negative and absurd values.
     pub fn validate(&self) -> Result<(), Error> {
-        DesignOptions {
-            size_mm: self.size_mm,
-        }
-        .validate()
-        .map_err(|e| match e {
-            embroider_fields::Error::Parameter(c) => Error::Core(c),
-            other => Error::Fields(other),
-        })?;
+        DesignOptions::DEFAULT
+            .with_size_mm(self.size_mm)
+            .validate()
+            .map_err(|e| match e {
+                embroider_fields::Error::Parameter(c) => Error::Core(c),
+                other => Error::Fields(other),
+            })?;
         require_positive("thread_mm", self.thread_mm)?;
         require_range("thread_mm", self.thread_mm, 0.05, 5.0)?;
         require_range("trade_off", self.trade_off, 0.0, 1.0)?;
@@ -366,73 +386,25 @@ pub fn convert(
 ) -> Result<PipelineOutput, Error> {
     let start = Instant::now();
     let src = doc.source_name().to_owned();
-    params.validate().map_err(|e| Error::Params {
-        source_name: src.clone(),
-        source: Box::new(e),
-    })?;
-    let design = doc.to_design(&DesignOptions {
-        size_mm: params.size_mm,
-    })?;
-    // The palette before any work: a misspelt name or a bad file fails at once.
-    let catalogue = params.palette.catalogue()?;
-    let work = estimate_work(&design, params);
-    if work.bytes > params.memory_budget_bytes as f64 {
-        return Err(Error::TooMuchWork {
-            source_name: src,
-            bytes: work.bytes,
-            stitches: work.stitches,
-            budget_bytes: params.memory_budget_bytes,
-        });
-    }
-    let bytes = design.image_bytes()?;
-    let what = match &design.image {
-        ImageSource::File(p) => p.display().to_string(),
-        _ => "imageData".to_owned(),
-    };
-    let image = decode_image_named(&bytes, &what).map_err(|source| Error::Image {
-        source_name: src.clone(),
-        source: Box::new(source),
-    })?;
-    drop(bytes);
-    let warnings = design_warnings(&design, &image);
+    let Inputs {
+        design,
+        catalogue,
+        image,
+        warnings,
+    } = read_inputs(doc, params, &src)?;
     let read_ms = ms(start);
-    let total = design.regions.len();
-    progress(Progress::Started { regions: total });
+    progress(Progress::Started {
+        regions: design.regions.len(),
+    });
 
-    let t = Instant::now();
-    let region_error = |r: &DesignRegion, source: RegionError| Error::Region {
-        source_name: src.clone(),
-        label: r.label.clone(),
-        source: Box::new(source),
-    };
     // Phase 1: colours, field and background layer of every region, in parallel.
-    let prep: Vec<RegionPrep> = design
-        .regions
-        .par_iter()
-        .map(|r| {
-            prepare_region(r, &image, &design.transform, params).map_err(|e| region_error(r, e))
-        })
-        .collect::<Vec<Result<RegionPrep, Error>>>()
-        .into_iter()
-        .collect::<Result<Vec<_>, Error>>()?;
+    let t = Instant::now();
+    let prep = prepare_regions(&design, &image, params, &src)?;
     let prep_ms = ms(t);
 
     // Phase 2: threads for all regions jointly, by their predicted look.
     let t = Instant::now();
-    let source = match &catalogue {
-        Some(c) => ThreadSource::Catalogue(c),
-        None => ThreadSource::Exact,
-    };
-    let budget = BudgetParams {
-        max_threads: params.max_threads,
-        ..BudgetParams::default()
-    };
-    let looks: Vec<RegionLook> = prep.iter().map(|p| p.look.clone()).collect();
-    let assignment = choose_threads(&looks, source, &budget).map_err(|source| Error::Threads {
-        source_name: src.clone(),
-        source: Box::new(source),
-    })?;
-    drop(looks);
+    let assignment = design_threads(&prep, catalogue.as_ref(), params, &src)?;
     let threads_ms = ms(t);
     progress(Progress::ThreadsChosen {
         threads: assignment.threads.len(),
@@ -472,6 +444,96 @@ pub fn convert(
         design: out,
         report,
         connectors,
+    })
+}
+
+/// What [`convert`] reads before any work: the design in mm, the palette, the decoded image and
+/// the warnings about how the regions meet the image.
+struct Inputs {
+    design: LabelmeDesign,
+    catalogue: Option<Catalogue>,
+    image: RgbImage,
+    warnings: Vec<String>,
+}
+
+/// Validates the parameters, converts the document to mm, resolves the palette (a misspelt
+/// name or a bad file fails at once), refuses work over the memory budget and decodes the
+/// image: everything that can fail on the user's input before a region is touched.
+fn read_inputs(doc: &LabelmeDocument, params: &PipelineParams, src: &str) -> Result<Inputs, Error> {
+    params.validate().map_err(|e| Error::Params {
+        source_name: src.to_owned(),
+        source: Box::new(e),
+    })?;
+    let design = doc.to_design(&DesignOptions::DEFAULT.with_size_mm(params.size_mm))?;
+    let catalogue = params.palette.catalogue()?;
+    let work = estimate_work(&design, params);
+    if work.bytes > params.memory_budget_bytes as f64 {
+        return Err(Error::TooMuchWork {
+            source_name: src.to_owned(),
+            bytes: work.bytes,
+            stitches: work.stitches,
+            budget_bytes: params.memory_budget_bytes,
+        });
+    }
+    let bytes = design.image_bytes()?;
+    let what = match &design.image {
+        ImageSource::File(p) => p.display().to_string(),
+        _ => "imageData".to_owned(),
+    };
+    let image = decode_image_named(&bytes, &what).map_err(|source| Error::Image {
+        source_name: src.to_owned(),
+        source: Box::new(source),
+    })?;
+    drop(bytes);
+    let warnings = design_warnings(&design, &image);
+    Ok(Inputs {
+        design,
+        catalogue,
+        image,
+        warnings,
+    })
+}
+
+/// Phase 1 of [`convert`]: colours, field and background layer of every region, in
+/// parallel; the first failing region (in label order) is the error.
+fn prepare_regions(
+    design: &LabelmeDesign,
+    image: &RgbImage,
+    params: &PipelineParams,
+    src: &str,
+) -> Result<Vec<RegionPrep>, Error> {
+    design
+        .regions
+        .par_iter()
+        .map(|r| {
+            prepare_region(r, image, &design.transform, params).map_err(|source| Error::Region {
+                source_name: src.to_owned(),
+                label: r.label.clone(),
+                source: Box::new(source),
+            })
+        })
+        .collect::<Vec<Result<RegionPrep, Error>>>()
+        .into_iter()
+        .collect()
+}
+
+/// Phase 2 of [`convert`]: the threads of all regions chosen jointly by their predicted look,
+/// within the thread budget.
+fn design_threads(
+    prep: &[RegionPrep],
+    catalogue: Option<&Catalogue>,
+    params: &PipelineParams,
+    src: &str,
+) -> Result<ThreadAssignment, Error> {
+    let source = match catalogue {
+        Some(c) => ThreadSource::Catalogue(c),
+        None => ThreadSource::Exact,
+    };
+    let budget = BudgetParams::DEFAULT.with_max_threads(params.max_threads);
+    let looks: Vec<RegionLook> = prep.iter().map(|p| p.look.clone()).collect();
+    choose_threads(&looks, source, &budget).map_err(|source| Error::Threads {
+        source_name: src.to_owned(),
+        source: Box::new(source),
     })
 }
 
@@ -778,10 +840,7 @@ where
     let b = params.thread_mm;
     let mut timings = LayerTimings::default();
     let t = Instant::now();
-    let engine = EngineParams {
-        thread_width_mm: b,
-        ..EngineParams::default()
-    };
+    let engine = EngineParams::DEFAULT.with_thread_width_mm(b);
     let s = streamlines(region, dir, den, &engine)?;
     timings.engine_ms = ms(t);
     let lines: Vec<Vec<Point>> = s
@@ -790,24 +849,7 @@ where
         .filter(|l| l.points.len() >= 2)
         .map(|l| l.points.clone())
         .collect();
-    let mut report = LayerReport {
-        layer: name,
-        sources: s.stats.interior_sources + s.stats.boundary_sources,
-        sinks: s.stats.sinks,
-        lines: lines.len(),
-        stitches: 0,
-        thread_length_mm: 0.0,
-        direction_error_deg: Default::default(),
-        density_error: Default::default(),
-        connector_length_mm: 0.0,
-        connectors: 0,
-        longest_connector_mm: 0.0,
-        connector_share: 0.0,
-        trims: 0,
-        jumps: 0,
-        stitch_lengths: StitchHistogram::default(),
-        timings,
-    };
+    let mut report = LayerReport::traced(name, &s.stats, lines.len(), timings);
     if lines.is_empty() {
         return Ok(LayerWork {
             needles: Vec::new(),
@@ -817,11 +859,9 @@ where
     }
 
     let t = Instant::now();
-    let reg_params = RegularizeParams {
-        thread_width_mm: b,
-        weights: Weights::from_trade_off(params.trade_off),
-        ..RegularizeParams::default()
-    };
+    let reg_params = RegularizeParams::DEFAULT
+        .with_thread_width_mm(b)
+        .with_weights(Weights::from_trade_off(params.trade_off));
     let regularizer = Regularizer::new(region, &lines, dir, den, &reg_params)?;
     let solved = regularizer.solve();
     report.density_error = density_error(&solved.lines, regularizer.density_edges());
@@ -829,25 +869,9 @@ where
     report.timings.regularize_ms = ms(t);
 
     let t = Instant::now();
-    let join = JoinParams {
-        entry,
-        // The background is sewn out and back everywhere: sewn once along the route its
-        // lines leave the cover thinner (feather region-3 dE00_lin 3.03 -> 3.27,
-        // docs/stitching.md).
-        single_route: name == "foreground",
-        max_connector_mm: params.max_connector_mm,
-        ..JoinParams::default()
-    };
-    let joined = join_lines(region, &solved.lines, den, &join)?;
+    let joined = join_layer(region, &solved.lines, den, entry, params, name)?;
     report.timings.join_ms = ms(t);
-    report.connector_length_mm = joined.connector_length_mm;
-    report.connectors = joined.connectors;
-    report.longest_connector_mm = joined.longest_connector_mm;
-    let path_mm = joined.connector_length_mm + joined.line_length_mm;
-    if path_mm > 0.0 {
-        report.connector_share = joined.connector_length_mm / path_mm;
-    }
-    report.jumps = joined.jumps;
+    report.record_join(&joined);
 
     let t = Instant::now();
     let runs = plan_runs(&joined, params)?;
@@ -865,6 +889,25 @@ where
         connectors,
         report,
     })
+}
+
+/// Joins a layer's regularised lines into one path (paper section 4.1).
+fn join_layer<A: DensityField + ?Sized>(
+    region: &Region,
+    lines: &[Vec<Point>],
+    den: &A,
+    entry: Option<Point>,
+    params: &PipelineParams,
+    name: &'static str,
+) -> Result<JoinedPath, Error> {
+    let join = JoinParams::DEFAULT
+        .with_entry(entry)
+        // The background is sewn out and back everywhere: sewn once along the route its
+        // lines leave the cover thinner (feather region-3 dE00_lin 3.03 -> 3.27,
+        // docs/stitching.md).
+        .with_single_route(name == "foreground")
+        .with_max_connector_mm(params.max_connector_mm);
+    Ok(join_lines(region, lines, den, &join)?)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -1038,7 +1081,9 @@ mod tests {
                 thread_mm,
                 ..PipelineParams::default()
             };
-            let design = doc.to_design(&DesignOptions { size_mm }).unwrap();
+            let design = doc
+                .to_design(&DesignOptions::DEFAULT.with_size_mm(size_mm))
+                .unwrap();
             (estimate_work(&design, &params), params)
         };
         let (base, _) = at(100.0, 0.4);

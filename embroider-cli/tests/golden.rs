@@ -37,10 +37,7 @@ fn actual(name: &str) -> PathBuf {
 
 /// The demo design through the pipeline at `size_mm`, as `embroider demo --size-mm` runs it.
 fn demo(size_mm: f64) -> Design {
-    let params = PipelineParams {
-        size_mm,
-        ..PipelineParams::default()
-    };
+    let params = PipelineParams::default().with_size_mm(size_mm);
     let doc = demo_document().unwrap();
     convert(&doc, &params, &mut |_| {}).unwrap().design
 }
@@ -53,10 +50,7 @@ fn demo_30mm() -> &'static Design {
 
 /// The preview `embroider demo` draws (threads as wide as the design was planned for).
 fn preview() -> PreviewParams {
-    PreviewParams {
-        thread_width_mm: PipelineParams::default().thread_mm,
-        ..PreviewParams::default()
-    }
+    PreviewParams::DEFAULT.with_thread_width_mm(PipelineParams::default().thread_mm)
 }
 
 /// 64-bit FNV-1a: a small digest that needs no dependency.
@@ -221,10 +215,7 @@ fn demo_preview_matches_its_golden() {
 fn the_tolerance_sees_a_changed_stage() {
     // A preview whose threads moved (here: drawn half as wide) fails the comparison.
     let p = preview();
-    let thin = PreviewParams {
-        thread_width_mm: p.thread_width_mm / 2.0,
-        ..p.clone()
-    };
+    let thin = p.clone().with_thread_width_mm(p.thread_width_mm / 2.0);
     let a = render_png(demo_30mm(), &p).unwrap();
     let b = render_png(demo_30mm(), &thin).unwrap();
     assert!(differing(&a, &b) as f64 > MAX_DIFFERING * f64::from(a.width() * a.height()));

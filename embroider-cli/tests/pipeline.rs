@@ -2,6 +2,7 @@
 //! back with our reader.
 
 use embroider_cli::{Palette, PipelineParams, SewingOrder, convert, demo_document};
+
 use embroider_core::pt;
 use embroider_fields::LabelmeDocument;
 use embroider_stitch::{Command, Design, Format};
@@ -29,10 +30,7 @@ fn stitch_runs(d: &Design) -> usize {
 }
 
 fn params(size_mm: f64) -> PipelineParams {
-    PipelineParams {
-        size_mm,
-        ..PipelineParams::default()
-    }
+    PipelineParams::default().with_size_mm(size_mm)
 }
 
 #[test]
@@ -119,11 +117,7 @@ fn flat_and_shaded() -> LabelmeDocument {
 fn flat_region_gets_only_its_background() {
     let doc = flat_and_shaded();
     for order in [SewingOrder::PerRegion, SewingOrder::BackgroundsFirst] {
-        let p = PipelineParams {
-            order,
-            palette: Palette::Exact,
-            ..params(30.0)
-        };
+        let p = params(30.0).with_order(order).with_palette(Palette::Exact);
         let out = convert(&doc, &p, &mut |_| {}).unwrap();
         let r = &out.report.regions;
         assert!(r[0].flat && r[0].layers.len() == 1, "{:?}", r[0]);
@@ -186,20 +180,14 @@ fn bad_region_is_named() {
     let cause = std::error::Error::source(&e).expect("a source");
     assert!(cause.to_string().starts_with("colours: "), "{cause}");
     // Invalid parameters and unknown palettes are typed too.
-    let bad = PipelineParams {
-        thread_mm: f64::NAN,
-        ..params(30.0)
-    };
+    let bad = params(30.0).with_thread_mm(f64::NAN);
     let e = convert(&doc, &bad, &mut |_| {}).unwrap_err();
     assert!(
         matches!(&e, embroider_cli::Error::Params { source, .. }
         if matches!(**source, embroider_cli::Error::Core(embroider_core::Error::InvalidParameter { name: "thread_mm", .. }))),
         "{e:?}"
     );
-    let unknown = PipelineParams {
-        palette: Palette::Builtin("nope".into()),
-        ..params(30.0)
-    };
+    let unknown = params(30.0).with_palette(Palette::Builtin("nope".into()));
     let e = convert(&doc, &unknown, &mut |_| {}).unwrap_err();
     assert!(
         matches!(&e, embroider_cli::Error::UnknownPalette { name } if name == "nope"),

@@ -101,17 +101,19 @@ fn main() {
         ("off", None),
         (
             "bilateral 1px/0.1",
-            Some(BilateralParams {
-                sigma_spatial: 1.0,
-                sigma_range: 0.1,
-            }),
+            Some(
+                BilateralParams::DEFAULT
+                    .with_sigma_spatial(1.0)
+                    .with_sigma_range(0.1),
+            ),
         ),
         (
             "bilateral 1.5px/0.1",
-            Some(BilateralParams {
-                sigma_spatial: 1.5,
-                sigma_range: 0.1,
-            }),
+            Some(
+                BilateralParams::DEFAULT
+                    .with_sigma_spatial(1.5)
+                    .with_sigma_range(0.1),
+            ),
         ),
         (
             "bilateral 2px/0.1 (default)",
@@ -150,10 +152,7 @@ fn main() {
                     s * s
                 };
                 let img = render(size, c1, c2, &tf, *noise, *jpeg, &mut rng);
-                let params = ToneParams {
-                    bilateral: *bil,
-                    ..Default::default()
-                };
+                let params = ToneParams::DEFAULT.with_bilateral(*bil);
                 let tone = extract_tone(&img, &outline, &params).expect("disc inside image");
                 tally.n += 1;
                 let Some(s2) = tone.s2 else {
@@ -201,10 +200,7 @@ fn main() {
             for _ in 0..40 {
                 let c = rng.color();
                 let img = render(size, c, c, &|_, _| 0.0, *noise, *jpeg, &mut rng);
-                let params = ToneParams {
-                    bilateral: *bil,
-                    ..Default::default()
-                };
+                let params = ToneParams::DEFAULT.with_bilateral(*bil);
                 let tone = extract_tone(&img, &outline, &params).expect("disc inside image");
                 tally.n += 1;
                 tally.flat += usize::from(tone.is_flat());
@@ -243,10 +239,7 @@ fn main() {
                     Rgb(Color::from_linear(lin).srgb8())
                 });
                 let out = Region::new(disc(48.0, 48.0, radius + offset)).expect("disc");
-                let params = ToneParams {
-                    border_px: border,
-                    ..Default::default()
-                };
+                let params = ToneParams::DEFAULT.with_border_px(border);
                 let tone = extract_tone(&img, &out, &params).expect("disc inside image");
                 println!(
                     "| {radius} | {offset} | {border} | {} | {:.2} | {:.2} |",
@@ -274,17 +267,11 @@ fn main() {
                 weight: 1.0,
             })
             .collect();
-        let loose = BudgetParams {
-            max_threads: 2 * n,
-            ..Default::default()
-        };
+        let loose = BudgetParams::DEFAULT.with_max_threads(2 * n);
         let free = assign_threads(&regions, ThreadSource::Catalogue(&brother), &loose)
             .expect("valid regions");
         for k in [4usize, 6, 10] {
-            let params = BudgetParams {
-                max_threads: k,
-                ..Default::default()
-            };
+            let params = BudgetParams::DEFAULT.with_max_threads(k);
             let a = assign_threads(&regions, ThreadSource::Catalogue(&brother), &params)
                 .expect("valid regions");
             println!(

@@ -10,7 +10,8 @@
 
 use crate::mask::PixelMask;
 use crate::par;
-use embroider_core::{Error as CoreError, require_positive, require_range};
+use embroider_core::Error as CoreError;
+use embroider_core::internals::{require_positive, require_range};
 use image::RgbImage;
 use std::cmp::Ordering;
 use std::ops::Range;
@@ -18,6 +19,7 @@ use std::ops::Range;
 /// Parameters of the bilateral filter. The paper gives none; the defaults are chosen on the
 /// synthetic noise tests described in `docs/color.md`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct BilateralParams {
     /// Standard deviation of the spatial Gaussian, in pixels; the window reaches
     /// `ceil(2 sigma)` pixels to each side. Default: 2.0 px. Range `(0, 8]`.
@@ -28,15 +30,23 @@ pub struct BilateralParams {
 }
 
 impl Default for BilateralParams {
-    fn default() -> Self {
-        BilateralParams {
-            sigma_spatial: 2.0,
-            sigma_range: 0.1,
-        }
+    fn default() -> BilateralParams {
+        BilateralParams::DEFAULT
     }
 }
 
+embroider_core::setters!(BilateralParams {
+    with_sigma_spatial => sigma_spatial: f64,
+    with_sigma_range => sigma_range: f64,
+});
+
 impl BilateralParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: BilateralParams = BilateralParams {
+        sigma_spatial: 2.0,
+        sigma_range: 0.1,
+    };
+
     /// Rejects NaN, non-positive and oversized values.
     pub fn validate(&self) -> Result<(), CoreError> {
         require_positive("sigma_spatial", self.sigma_spatial)?;

@@ -26,7 +26,7 @@ use crate::matching::{MatchParams, Matcher, best_pair_in};
 use crate::pca::RegionTone;
 use crate::threads::ThreadColor;
 use crate::threads::{Catalogue, Thread};
-use embroider_core::{require_positive, require_range};
+use embroider_core::internals::{require_positive, require_range};
 
 /// The colours of one region, as the budget sees them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,6 +62,7 @@ pub enum ThreadSource<'a> {
 
 /// Parameters of the design-level assignment.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct BudgetParams {
     /// The pair loss. Default: [`MatchParams::default`] (w = 10, paper section 4.3).
     pub matching: MatchParams,
@@ -75,17 +76,27 @@ pub struct BudgetParams {
 }
 
 impl Default for BudgetParams {
-    fn default() -> Self {
-        BudgetParams {
-            matching: MatchParams::default(),
-            max_threads: 10,
-            candidates: 8,
-            max_rounds: 100,
-        }
+    fn default() -> BudgetParams {
+        BudgetParams::DEFAULT
     }
 }
 
+embroider_core::setters!(BudgetParams {
+    with_matching => matching: MatchParams,
+    with_max_threads => max_threads: usize,
+    with_candidates => candidates: usize,
+    with_max_rounds => max_rounds: usize,
+});
+
 impl BudgetParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: BudgetParams = BudgetParams {
+        matching: MatchParams::DEFAULT,
+        max_threads: 10,
+        candidates: 8,
+        max_rounds: 100,
+    };
+
     /// Rejects a zero budget or pool and invalid matching weights.
     pub fn validate(&self) -> Result<(), Error> {
         self.matching.validate()?;
@@ -144,7 +155,7 @@ impl ThreadAssignment {
 ///     })
 ///     .collect();
 /// let brother = Catalogue::brother_pec();
-/// let params = BudgetParams { max_threads: 4, ..Default::default() };
+/// let params = BudgetParams::DEFAULT.with_max_threads(4);
 /// let a = assign_threads(&regions, ThreadSource::Catalogue(&brother), &params)?;
 /// assert!(a.threads.len() <= 4);
 /// assert!(a.energy >= a.unconstrained_energy);

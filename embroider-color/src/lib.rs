@@ -44,7 +44,11 @@ pub use budget::{
     choose_threads,
 };
 pub use color::{Color, contrast_from_luminance, contrast_ratio, delta_e2000};
+/// The layer below (regions, grids, threads), re-exported so callers name the same version.
+pub use embroider_core;
 pub use error::Error;
+/// The image crate of [`RgbImage`], re-exported so callers use the same version.
+pub use image;
 pub use image::RgbImage;
 pub use imageio::{decode_image, decode_image_named, read_image};
 pub use look::{LookOption, LookParams, Menu, Prediction, PreparedPalette, RegionLook};

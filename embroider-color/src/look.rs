@@ -26,7 +26,8 @@ use crate::par::{self, BLOCK_ROWS};
 use crate::pca::{ToneParams, region_rgb, tone_row};
 use crate::threads::Catalogue;
 use crate::threads::ThreadColor;
-use embroider_core::{GridSpec, Region, ScalarGrid, pt, require_range};
+use embroider_core::internals::require_range;
+use embroider_core::{GridSpec, Region, ScalarGrid, pt};
 use image::RgbImage;
 
 /// Parameters of the look-based thread choice.
@@ -56,31 +57,13 @@ pub struct LookParams {
 }
 
 impl LookParams {
-    /// The defaults, as a constant.
+    /// The defaults written on each field.
     pub const DEFAULT: LookParams = LookParams {
         blur_px: 0.0,
         two_thread_margin: 0.5,
         shortlist: 40,
         coverage_noise: 0.08,
     };
-
-    /// With [`LookParams::blur_px`] set.
-    pub fn with_blur_px(mut self, blur_px: f64) -> LookParams {
-        self.blur_px = blur_px;
-        self
-    }
-
-    /// With [`LookParams::coverage_noise`] set.
-    pub fn with_coverage_noise(mut self, noise: f64) -> LookParams {
-        self.coverage_noise = noise;
-        self
-    }
-
-    /// With [`LookParams::two_thread_margin`] set.
-    pub fn with_two_thread_margin(mut self, margin: f64) -> LookParams {
-        self.two_thread_margin = margin;
-        self
-    }
 
     /// Rejects NaN, negative and absurd values.
     pub fn validate(&self) -> Result<(), Error> {
@@ -97,6 +80,13 @@ impl Default for LookParams {
         LookParams::DEFAULT
     }
 }
+
+embroider_core::setters!(LookParams {
+    with_blur_px => blur_px: f64,
+    with_two_thread_margin => two_thread_margin: f64,
+    with_shortlist => shortlist: usize,
+    with_coverage_noise => coverage_noise: f64,
+});
 
 /// What a region is predicted to look like with given threads.
 #[derive(Debug, Clone, Copy, PartialEq)]

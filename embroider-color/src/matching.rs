@@ -17,12 +17,13 @@ use crate::color::{Color, contrast_from_luminance};
 use crate::error::Error;
 use crate::threads::Catalogue;
 use crate::threads::ThreadColor;
-use embroider_core::require_range;
+use embroider_core::internals::require_range;
 use palette::color_difference::Ciede2000;
 use palette::{Lab, white_point::D65};
 
 /// Parameters of the pair loss.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct MatchParams {
     /// The weight `w` of the contrast term. Default: 10 (paper section 4.3). Range
     /// `[0, 1000]`.
@@ -30,14 +31,21 @@ pub struct MatchParams {
 }
 
 impl Default for MatchParams {
-    fn default() -> Self {
-        MatchParams {
-            contrast_weight: 10.0,
-        }
+    fn default() -> MatchParams {
+        MatchParams::DEFAULT
     }
 }
 
+embroider_core::setters!(MatchParams {
+    with_contrast_weight => contrast_weight: f64,
+});
+
 impl MatchParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: MatchParams = MatchParams {
+        contrast_weight: 10.0,
+    };
+
     /// Rejects NaN, negative and absurdly large weights.
     pub fn validate(&self) -> Result<(), Error> {
         require_range("contrast_weight", self.contrast_weight, 0.0, 1000.0)?;

@@ -22,7 +22,8 @@ use crate::color::{Color, delta_e2000, srgb_to_linear_lut};
 use crate::error::Error;
 use crate::mask::PixelMask;
 use crate::par::{self, BLOCK_ROWS};
-use embroider_core::{GridSpec, Region, ScalarGrid, pt, require_positive, require_range};
+use embroider_core::internals::{require_positive, require_range};
+use embroider_core::{GridSpec, Region, ScalarGrid, pt};
 use image::RgbImage;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
@@ -41,6 +42,7 @@ pub enum ToneSpace {
 
 /// Parameters of tone extraction.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct ToneParams {
     /// Bilateral denoising before the PCA, or `None` to skip it (paper section 4.3 offers it
     /// as an option). Default: on, [`BilateralParams::default`]: on noisy input it cuts the
@@ -66,19 +68,31 @@ pub struct ToneParams {
 }
 
 impl Default for ToneParams {
-    fn default() -> Self {
-        ToneParams {
-            bilateral: Some(BilateralParams::default()),
-            space: ToneSpace::LinearLight,
-            border_px: 1,
-            outlier_quantile: 0.01,
-            outlier_margin: 0.1,
-            flat_delta_e: 3.0,
-        }
+    fn default() -> ToneParams {
+        ToneParams::DEFAULT
     }
 }
 
+embroider_core::setters!(ToneParams {
+    with_bilateral => bilateral: Option<BilateralParams>,
+    with_space => space: ToneSpace,
+    with_border_px => border_px: u32,
+    with_outlier_quantile => outlier_quantile: f64,
+    with_outlier_margin => outlier_margin: f64,
+    with_flat_delta_e => flat_delta_e: f64,
+});
+
 impl ToneParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: ToneParams = ToneParams {
+        bilateral: Some(BilateralParams::DEFAULT),
+        space: ToneSpace::LinearLight,
+        border_px: 1,
+        outlier_quantile: 0.01,
+        outlier_margin: 0.1,
+        flat_delta_e: 3.0,
+    };
+
     /// Rejects NaN, negative and out-of-range values.
     pub fn validate(&self) -> Result<(), Error> {
         if let Some(b) = &self.bilateral {

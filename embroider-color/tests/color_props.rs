@@ -90,7 +90,7 @@ proptest! {
         // bilateral filter smooths (in gamma-encoded sRGB, and one-sidedly next to the
         // outline, where it sees only the region's own pixels), so for it the mean error
         // is bounded instead.
-        let plain = ToneParams { bilateral: None, ..ToneParams::default() };
+        let plain = ToneParams::DEFAULT.with_bilateral(None);
         for (params, denoised) in [(plain, false), (ToneParams::default(), true)] {
             let tone = extract_tone(&img, &region, &params).unwrap();
             let s2 = tone.s2.expect("a two-colour blend is not flat");
@@ -145,7 +145,7 @@ proptest! {
     ) {
         let cat = catalogue(&colors);
         let (s1, s2) = (Color::from_srgb8(a), Color::from_srgb8(b));
-        let params = MatchParams { contrast_weight: w };
+        let params = MatchParams::DEFAULT.with_contrast_weight(w);
         let got = Matcher::new(&cat).unwrap().best_pair(s1, s2, &params).unwrap();
         let mut best = (usize::MAX, usize::MAX, f64::INFINITY);
         for i in 0..cat.threads.len() {
@@ -182,7 +182,7 @@ proptest! {
             .iter()
             .map(|&(a, b, wgt)| RegionColors { s1: Color::from_srgb8(a), s2: b.map(Color::from_srgb8), weight: wgt })
             .collect();
-        let params = BudgetParams { max_threads: k, ..Default::default() };
+        let params = BudgetParams::DEFAULT.with_max_threads(k);
         let got = assign_threads(&regs, ThreadSource::Catalogue(&cat), &params).unwrap();
         prop_assert!(got.threads.len() <= k);
         prop_assert!(got.energy + 1e-9 >= got.unconstrained_energy);
@@ -212,7 +212,7 @@ proptest! {
         listed.sort_unstable();
         prop_assert_eq!(used, listed);
         // A budget that does not bind costs nothing.
-        let loose = BudgetParams { max_threads: 2 * regs.len() + 1, ..Default::default() };
+        let loose = BudgetParams::DEFAULT.with_max_threads(2 * regs.len() + 1);
         let free = assign_threads(&regs, ThreadSource::Catalogue(&cat), &loose).unwrap();
         prop_assert!(free.loss() == 0.0);
         prop_assert!((free.energy - got.unconstrained_energy).abs() <= 1e-9 * (1.0 + free.energy));
@@ -261,10 +261,7 @@ fn budget_matches_exhaustive_search_on_small_cases() {
         let got = assign_threads(
             &regs,
             ThreadSource::Catalogue(&cat),
-            &BudgetParams {
-                max_threads: k,
-                ..Default::default()
-            },
+            &BudgetParams::DEFAULT.with_max_threads(k),
         )
         .unwrap();
         let n = cat.threads.len();

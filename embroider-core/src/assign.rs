@@ -25,6 +25,7 @@ use std::collections::BinaryHeap;
 
 /// Settings of the assignment.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct AssignParams {
     /// Candidate lines per sink to start with; a sink whose dual asks for more gets every
     /// line within reach. Default: 16.
@@ -34,14 +35,24 @@ pub struct AssignParams {
     pub reach_mm: f64,
 }
 
+impl AssignParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: AssignParams = AssignParams {
+        candidates: 16,
+        reach_mm: 5.0,
+    };
+}
+
 impl Default for AssignParams {
     fn default() -> Self {
-        AssignParams {
-            candidates: 16,
-            reach_mm: 5.0,
-        }
+        AssignParams::DEFAULT
     }
 }
+
+crate::setters!(AssignParams {
+    with_candidates => candidates: usize,
+    with_reach_mm => reach_mm: f64,
+});
 
 /// The result: per sink, the line it trims and where.
 #[derive(Debug, Clone, PartialEq, Default)]

@@ -18,13 +18,13 @@ use crate::region::Region;
 #[derive(Debug, Clone)]
 pub struct Divergence {
     /// The nodes. The dual cell of node `(i, j)` is the `spacing` square centred on it.
-    pub spec: GridSpec,
+    pub(crate) spec: GridSpec,
     /// `Z` at each node inside the region where both fields are defined; NaN elsewhere.
-    pub z: Vec<[f64; 2]>,
+    pub(crate) z: Vec<[f64; 2]>,
     /// `div Z` per node, in lines per mm^2; 0 where the dual cell misses the region.
-    pub div: Vec<f64>,
+    pub(crate) div: Vec<f64>,
     /// Share of each node's dual cell inside the region, in `[0, 1]`.
-    pub weight: Vec<f64>,
+    pub(crate) weight: Vec<f64>,
 }
 
 /// The most nodes a divergence grid may have: 32 million (about 1.3 GB at 40 bytes a
@@ -36,6 +36,22 @@ pub const MAX_GRID_NODES: usize = 32 << 20;
 const SUB: usize = 4;
 
 impl Divergence {
+    /// The nodes. The dual cell of node `(i, j)` is the `spacing` square centred on it.
+    pub fn spec(&self) -> &GridSpec {
+        &self.spec
+    }
+
+    /// `div Z` at node `k` (row-major, [`GridSpec::index`]), in lines per mm^2; 0 where the
+    /// node's dual cell misses the region.
+    pub fn div_at(&self, k: usize) -> f64 {
+        self.div[k]
+    }
+
+    /// The share of node `k`'s dual cell inside the region, in `[0, 1]`.
+    pub fn weight_at(&self, k: usize) -> f64 {
+        self.weight[k]
+    }
+
     /// Samples `Z = alpha v` on a grid of the given spacing over `region` and differentiates.
     ///
     /// Refuses ([`Error::GridTooLarge`]) a grid of more than [`MAX_GRID_NODES`] nodes

@@ -18,6 +18,28 @@
 //!
 //! Coordinates are design millimetres with y pointing down, as in the input image.
 //!
+//! # Options
+//!
+//! Every options struct of the workspace ([`EngineParams`], [`RegularizeParams`], the
+//! stitch crate's `JoinParams`, the pipeline's `PipelineParams`, ...) is `#[non_exhaustive]`,
+//! so a field added later breaks no caller. Each field's documentation gives its meaning,
+//! unit and default; the defaults are a constant `DEFAULT` (or `Default` alone where a field
+//! owns heap data). Outside the defining crate, start from the default and set what you
+//! need with the `with_` methods (lyon's `FillOptions` pattern), or assign the public
+//! fields of a binding:
+//!
+//! ```
+//! use embroider_core::{AssignParams, EngineParams};
+//!
+//! let params = EngineParams::DEFAULT
+//!     .with_thread_width_mm(0.3)
+//!     .with_assign(AssignParams::DEFAULT.with_reach_mm(3.0));
+//! assert_eq!(params.step(), 0.15);
+//! let mut other = EngineParams::default();
+//! other.step_mm = Some(0.1);
+//! assert_eq!(other.step(), 0.1);
+//! ```
+//!
 //! ```
 //! use embroider_core::{Region, pt};
 //!
@@ -37,6 +59,7 @@ mod error;
 mod field;
 mod geom;
 mod grid;
+mod options;
 mod region;
 #[cfg(feature = "engine")]
 mod regularize;
@@ -49,17 +72,18 @@ mod trace;
 #[cfg(feature = "engine")]
 mod triangulate;
 
-pub use assign::{
-    AssignParams, Assignment, SparseAssignment, assign_sinks, solve_sparse_assignment, trim,
-};
+pub use assign::{AssignParams, Assignment, assign_sinks, trim};
 pub use divergence::{Divergence, MAX_GRID_NODES};
-pub use error::{Error, require_positive, require_range};
+pub use error::Error;
 pub use field::{DensityField, DirectionField, Rotated};
 pub use geom::{
     BBox, DEFAULT_THREAD_WIDTH_MM, Point, Polyline, PolylineProjection, Vector, closest_on_segment,
     cross, orient, perp, pt, segment_intersection,
 };
 pub use grid::{GridSpec, ScalarGrid, Stencil};
+/// The linear algebra crate of [`Point`] and [`Vector`], re-exported so callers use the
+/// same version.
+pub use nalgebra;
 pub use region::{OutlineHit, OutlinePoint, Region};
 #[cfg(feature = "engine")]
 pub use regularize::{
@@ -67,10 +91,21 @@ pub use regularize::{
     regularize,
 };
 pub use sampling::{BoundarySamples, InteriorSamples, Leaf, sample_boundary, sample_interior};
-#[cfg(feature = "engine")]
-pub use sparse::{SpdSolver, SymmetricBuilder, adjacency, nested_dissection};
 pub use streamlines::{EngineParams, EngineStats, Streamline, Streamlines, streamlines};
 pub use thread::{BUILTIN_CATALOGUES, Catalogue, Thread};
 pub use trace::{EndReason, SourceKind, TraceParams, trace};
 #[cfg(feature = "engine")]
 pub use triangulate::{LineTriangulation, VertexRef, triangulate_lines};
+
+/// Building blocks the embroider crates share with each other and with their benchmarks:
+/// the sparse Cholesky solver and its ordering, the sparse assignment solver, parameter
+/// checks. They are public only so the sibling crates can use them and carry no stability
+/// promise (spade's `internals` module does the same): a release may change or remove any
+/// of them.
+#[doc(hidden)]
+pub mod internals {
+    pub use crate::assign::{SparseAssignment, solve_sparse_assignment};
+    pub use crate::error::{require_positive, require_range};
+    #[cfg(feature = "engine")]
+    pub use crate::sparse::{SpdSolver, SymmetricBuilder, adjacency, nested_dissection};
+}

@@ -43,14 +43,19 @@ pub struct Weights {
     pub reg: f64,
 }
 
+impl Weights {
+    /// The paper's weights (§3.4), as written on each field.
+    pub const DEFAULT: Weights = Weights {
+        den: 1.0,
+        dir: 0.1,
+        stretch: 100.0,
+        reg: 1e-8,
+    };
+}
+
 impl Default for Weights {
     fn default() -> Self {
-        Weights {
-            den: 1.0,
-            dir: 0.1,
-            stretch: 100.0,
-            reg: 1e-8,
-        }
+        Weights::DEFAULT
     }
 }
 
@@ -94,6 +99,7 @@ impl Weights {
 
 /// Settings of the regulariser.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct RegularizeParams {
     /// Thread width `b` in mm: displacements are measured in it. Default:
     /// [`crate::DEFAULT_THREAD_WIDTH_MM`], 0.4 mm.
@@ -122,19 +128,32 @@ pub struct RegularizeParams {
 
 impl Default for RegularizeParams {
     fn default() -> Self {
-        RegularizeParams {
-            thread_width_mm: crate::DEFAULT_THREAD_WIDTH_MM,
-            vertex_spacing_mm: None,
-            weights: Weights::default(),
-            direction_unit_rad: 0.01,
-            max_gap: 3.0,
-            min_across: std::f64::consts::FRAC_1_SQRT_2,
-            across_only: true,
-        }
+        RegularizeParams::DEFAULT
     }
 }
 
+crate::setters!(RegularizeParams {
+    with_thread_width_mm => thread_width_mm: f64,
+    with_vertex_spacing_mm => vertex_spacing_mm: Option<f64>,
+    with_weights => weights: Weights,
+    with_direction_unit_rad => direction_unit_rad: f64,
+    with_max_gap => max_gap: f64,
+    with_min_across => min_across: f64,
+    with_across_only => across_only: bool,
+});
+
 impl RegularizeParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: RegularizeParams = RegularizeParams {
+        thread_width_mm: crate::DEFAULT_THREAD_WIDTH_MM,
+        vertex_spacing_mm: None,
+        weights: Weights::DEFAULT,
+        direction_unit_rad: 0.01,
+        max_gap: 3.0,
+        min_across: std::f64::consts::FRAC_1_SQRT_2,
+        across_only: true,
+    };
+
     /// Rejects NaN, zero and negative values.
     pub fn validate(&self) -> Result<(), Error> {
         require_positive("thread_width_mm", self.thread_width_mm)?;

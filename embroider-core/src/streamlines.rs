@@ -13,6 +13,7 @@ use crate::trace::{EndReason, SourceKind, TraceParams, trace};
 /// Settings of the engine. Lengths are in mm; the defaults scale with the thread width so a
 /// design gives the same pattern at any physical size.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct EngineParams {
     /// Thread width `b` in mm; sets the scale of the defaults below. Default:
     /// [`crate::DEFAULT_THREAD_WIDTH_MM`], 0.4 mm (industry practice and the authors'
@@ -30,17 +31,28 @@ pub struct EngineParams {
 
 impl Default for EngineParams {
     fn default() -> Self {
-        EngineParams {
-            thread_width_mm: crate::DEFAULT_THREAD_WIDTH_MM,
-            grid_spacing_mm: None,
-            step_mm: None,
-            max_length_mm: None,
-            assign: AssignParams::default(),
-        }
+        EngineParams::DEFAULT
     }
 }
 
+crate::setters!(EngineParams {
+    with_thread_width_mm => thread_width_mm: f64,
+    with_grid_spacing_mm => grid_spacing_mm: Option<f64>,
+    with_step_mm => step_mm: Option<f64>,
+    with_max_length_mm => max_length_mm: Option<f64>,
+    with_assign => assign: AssignParams,
+});
+
 impl EngineParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: EngineParams = EngineParams {
+        thread_width_mm: crate::DEFAULT_THREAD_WIDTH_MM,
+        grid_spacing_mm: None,
+        step_mm: None,
+        max_length_mm: None,
+        assign: AssignParams::DEFAULT,
+    };
+
     /// Rejects NaN, zero and negative values.
     pub fn validate(&self) -> Result<(), Error> {
         require_positive("thread_width_mm", self.thread_width_mm)?;

@@ -31,13 +31,25 @@ pub enum EndReason {
     Loop,
 }
 
-/// How to trace.
+/// How to trace. Both values are the caller's (the engine derives them from the thread
+/// width and the outline, [`crate::EngineParams`]): there is no default.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct TraceParams {
     /// Step length in mm.
     pub step_mm: f64,
     /// Longest line in mm.
     pub max_length_mm: f64,
+}
+
+impl TraceParams {
+    /// Steps of `step_mm`, lines of at most `max_length_mm`.
+    pub const fn new(step_mm: f64, max_length_mm: f64) -> TraceParams {
+        TraceParams {
+            step_mm,
+            max_length_mm,
+        }
+    }
 }
 
 /// Traces from `start` along the field, returning the vertices (starting with `start`) and

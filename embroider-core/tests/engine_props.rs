@@ -4,9 +4,10 @@
 mod common;
 
 use common::{angle_deg, case};
+use embroider_core::internals::solve_sparse_assignment;
 use embroider_core::{
     DirectionField, Divergence, EndReason, EngineParams, Point, sample_boundary, sample_interior,
-    solve_sparse_assignment, streamlines,
+    streamlines,
 };
 use proptest::prelude::*;
 
@@ -21,8 +22,8 @@ proptest! {
         let sinks = sample_interior(&div, &region, -1.0);
         prop_assert_eq!(sources.points.len() as f64, pos.round());
         prop_assert_eq!(sinks.points.len() as f64, neg.round());
-        let h = div.spec.spacing;
-        let cell_div = |p: Point| div.div[div.nearest_node(p)];
+        let h = div.spec().spacing;
+        let cell_div = |p: Point| div.div_at(div.nearest_node(p));
         for (samples, sign) in [(&sources, 1.0), (&sinks, -1.0)] {
             for leaf in &samples.leaves {
                 prop_assert!((leaf.mass - 1.0).abs() < 1e-9, "leaf mass {}", leaf.mass);

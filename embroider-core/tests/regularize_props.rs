@@ -34,7 +34,7 @@ proptest! {
     fn never_worse_inside_and_deterministic((region, flow) in case(), t in 0.0f64..1.0) {
         let lines = lines_of(&region, &flow);
         prop_assume!(!lines.is_empty());
-        let params = RegularizeParams { weights: Weights::from_trade_off(t), ..RegularizeParams::default() };
+        let params = RegularizeParams::DEFAULT.with_weights(Weights::from_trade_off(t));
         let reg = Regularizer::new(&region, &lines, &flow, &flow, &params).unwrap();
         let out = reg.solve();
         // The solve itself, before any clipping or fallback to the input, must lower the
@@ -70,11 +70,9 @@ proptest! {
     fn the_minimiser_is_a_minimum((region, flow) in case(), t in 0.0f64..1.0, pick in 0usize..1000, angle in 0.0f64..6.3) {
         let lines = lines_of(&region, &flow);
         prop_assume!(!lines.is_empty());
-        let params = RegularizeParams {
-            weights: Weights::from_trade_off(t),
-            across_only: false,
-            ..RegularizeParams::default()
-        };
+        let params = RegularizeParams::DEFAULT
+            .with_weights(Weights::from_trade_off(t))
+            .with_across_only(false);
         let reg = Regularizer::new(&region, &lines, &flow, &flow, &params).unwrap();
         let x = reg.minimiser();
         let e = reg.energy(&x).total;
@@ -102,7 +100,7 @@ proptest! {
     fn no_density_weight_no_motion((region, flow) in case()) {
         let lines = lines_of(&region, &flow);
         prop_assume!(!lines.is_empty());
-        let params = RegularizeParams { weights: Weights { den: 0.0, ..Weights::default() }, ..RegularizeParams::default() };
+        let params = RegularizeParams::DEFAULT.with_weights(Weights { den: 0.0, ..Weights::DEFAULT });
         let reg = Regularizer::new(&region, &lines, &flow, &flow, &params).unwrap();
         let out = reg.solve();
         for (moved, rest) in out.lines.iter().zip(reg.rest_lines()) {
@@ -194,10 +192,7 @@ fn moving_across_only_changes_little() {
     let a = |p: Point| Some(0.4 + 0.03 * p.x);
     let lines = traced(&region, &v, &a);
     for t in [1.0 / 6.0, 0.5, 5.0 / 6.0] {
-        let base = RegularizeParams {
-            weights: Weights::from_trade_off(t),
-            ..RegularizeParams::default()
-        };
+        let base = RegularizeParams::DEFAULT.with_weights(Weights::from_trade_off(t));
         let across = Regularizer::new(&region, &lines, &v, &a, &base)
             .unwrap()
             .solve();
@@ -206,10 +201,7 @@ fn moving_across_only_changes_little() {
             &lines,
             &v,
             &a,
-            &RegularizeParams {
-                across_only: false,
-                ..base
-            },
+            &base.clone().with_across_only(false),
         )
         .unwrap()
         .solve();

@@ -2,7 +2,9 @@
 //! elimination tree) solves random SPD systems, under faer's AMD and under a nested
 //! dissection order, and gives the same bits for any number of threads.
 
-use embroider_core::{Point, SpdSolver, SymmetricBuilder, adjacency, nested_dissection};
+use embroider_core::Point;
+
+use embroider_core::internals::{SpdSolver, SymmetricBuilder, adjacency, nested_dissection};
 use proptest::prelude::*;
 
 /// A random SPD matrix on points scattered in a square: each node joined to its `k` nearest

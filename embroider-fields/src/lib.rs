@@ -45,7 +45,10 @@ mod raster;
 mod strokes;
 
 pub use analytic::{AnalyticDensity, AnalyticDirection, AnalyticFlow, RAMP_MIN_DENSITY};
-pub use error::{Error, MESSAGE_VALUE_CHARS, shorten, shorten_to};
+/// The layer below: geometry, fields and the engine, re-exported so callers name the same
+/// version.
+pub use embroider_core;
+pub use error::Error;
 pub use labelme::{
     DesignOptions, DesignRegion, DocumentBuilder, DropReason, DroppedStroke, IgnoredShape,
     ImageSource, LABELME_VERSION, LabelmeDesign, LabelmeDocument, MAX_COORDINATE_PX,
@@ -56,4 +59,14 @@ pub use overlap::{
     OutsideImage, RegionOverlap,
 };
 pub use raster::RasterDensity;
+/// The JSON crate of [`Shape::flags`] and [`LabelmeDocument::extra`], re-exported so
+/// callers use the same version.
+pub use serde_json;
 pub use strokes::{Stroke, StrokeField, StrokeFieldParams, StrokeFieldReport};
+
+/// Helpers the embroider crates share: how user values are shortened in messages. Public
+/// only for the sibling crates, with no stability promise.
+#[doc(hidden)]
+pub mod internals {
+    pub use crate::error::{MESSAGE_VALUE_CHARS, shorten, shorten_to};
+}

@@ -1,7 +1,9 @@
 //! Densities sampled on a grid: the density `alpha = t / b` from the tone `t` of the image
 //! (paper section 4.3, "Colors and Density"), or any raw density in lines per mm.
 
-use embroider_core::{DensityField, Point, ScalarGrid, require_positive};
+use embroider_core::{DensityField, Point, ScalarGrid};
+
+use embroider_core::internals::require_positive;
 
 use crate::error::Error;
 
@@ -72,8 +74,8 @@ impl RasterDensity {
     /// The field with densities clamped to `[min, max]` lines per mm (finite,
     /// `0 <= min <= max`).
     pub fn with_clamp(mut self, min: f64, max: f64) -> Result<RasterDensity, Error> {
-        embroider_core::require_range("clamp_min", min, 0.0, f64::MAX)?;
-        embroider_core::require_range("clamp_max", max, min, f64::MAX)?;
+        embroider_core::internals::require_range("clamp_min", min, 0.0, f64::MAX)?;
+        embroider_core::internals::require_range("clamp_max", max, min, f64::MAX)?;
         self.clamp = Some((min, max));
         Ok(self)
     }

@@ -33,14 +33,14 @@ impl Stroke {
 
 use crate::Error;
 use embroider_core::DirectionField;
+use embroider_core::internals::{SpdSolver, SymmetricBuilder, require_positive};
 #[cfg(test)]
 use embroider_core::pt;
-use embroider_core::{
-    Error as CoreError, GridSpec, Region, SpdSolver, SymmetricBuilder, require_positive,
-};
+use embroider_core::{Error as CoreError, GridSpec, Region};
 
 /// Settings of the stroke interpolation.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct StrokeFieldParams {
     /// Grid spacing in mm; `None` picks one from the region's size so the system has about
     /// [`StrokeFieldParams::target_nodes`] unknowns. Default: `None`.
@@ -64,18 +64,29 @@ pub struct StrokeFieldParams {
 }
 
 impl Default for StrokeFieldParams {
-    fn default() -> Self {
-        StrokeFieldParams {
-            spacing_mm: None,
-            target_nodes: 6_000,
-            stroke_weight: 1_000.0,
-            membrane_weight: 1.0,
-            min_magnitude: 0.05,
-        }
+    fn default() -> StrokeFieldParams {
+        StrokeFieldParams::DEFAULT
     }
 }
 
+embroider_core::setters!(StrokeFieldParams {
+    with_spacing_mm => spacing_mm: Option<f64>,
+    with_target_nodes => target_nodes: usize,
+    with_stroke_weight => stroke_weight: f64,
+    with_membrane_weight => membrane_weight: f64,
+    with_min_magnitude => min_magnitude: f64,
+});
+
 impl StrokeFieldParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: StrokeFieldParams = StrokeFieldParams {
+        spacing_mm: None,
+        target_nodes: 6_000,
+        stroke_weight: 1_000.0,
+        membrane_weight: 1.0,
+        min_magnitude: 0.05,
+    };
+
     /// Rejects NaN, zero and negative values.
     pub fn validate(&self) -> Result<(), CoreError> {
         if let Some(s) = self.spacing_mm {
@@ -90,7 +101,7 @@ impl StrokeFieldParams {
                 reason: "must be a finite number, zero or above",
             });
         }
-        embroider_core::require_range("min_magnitude", self.min_magnitude, 0.0, 1.0)
+        embroider_core::internals::require_range("min_magnitude", self.min_magnitude, 0.0, 1.0)
     }
 }
 

@@ -153,7 +153,9 @@ fn two_region_fixture() {
 fn size_option_scales_the_longest_side() {
     let doc = LabelmeDocument::from_path(fixture("two_regions.json")).unwrap();
     for size in [1.0, 37.5, 250.0, 2000.0] {
-        let d = doc.to_design(&DesignOptions { size_mm: size }).unwrap();
+        let d = doc
+            .to_design(&DesignOptions::DEFAULT.with_size_mm(size))
+            .unwrap();
         let b = d.bbox().unwrap();
         assert!(close(b.longest_side(), size), "{size}");
         assert!(close(b.width(), size) && close(b.height(), size * 160.0 / 260.0));
@@ -174,7 +176,7 @@ fn size_option_scales_the_longest_side() {
         shape("direction-1", "line", "[[20, 20], [20, 400]]"),
     ])
     .unwrap()
-    .to_design(&DesignOptions { size_mm: 80.0 })
+    .to_design(&DesignOptions::DEFAULT.with_size_mm(80.0))
     .unwrap();
     let b = tall.bbox().unwrap();
     assert!(close(b.height(), 80.0) && close(b.width(), 10.0));
@@ -184,7 +186,9 @@ fn size_option_scales_the_longest_side() {
 fn invalid_options_are_rejected() {
     let doc = parse(&[region("1"), stroke("1")]).unwrap();
     for bad in [f64::NAN, 0.0, -10.0, 0.5, 2500.0, f64::INFINITY] {
-        let e = doc.to_design(&DesignOptions { size_mm: bad }).unwrap_err();
+        let e = doc
+            .to_design(&DesignOptions::DEFAULT.with_size_mm(bad))
+            .unwrap_err();
         assert!(
             e.to_string()
                 .starts_with(&format!("parameter size_mm = {bad} is outside [1, 2000]")),
@@ -478,7 +482,7 @@ fn self_crossing_outline_names_mm_coordinates() {
     // At 200 mm the same crossing sits at (100, 100) mm.
     let e = LabelmeDocument::from_path(fixture("bow_tie.json"))
         .unwrap()
-        .to_design(&DesignOptions { size_mm: 200.0 })
+        .to_design(&DesignOptions::DEFAULT.with_size_mm(200.0))
         .unwrap_err();
     assert!(e.to_string().contains("at (100.000, 100.000) mm"), "{e}");
 }
@@ -883,7 +887,7 @@ fn builder_and_design_round_trip() {
     assert_eq!(doc.shapes[0].label, "region-2");
     assert_eq!(doc.shapes[2].shape_type, "line");
     assert_eq!(doc.shapes[3].shape_type, "linestrip");
-    let opts = DesignOptions { size_mm: 150.0 };
+    let opts = DesignOptions::DEFAULT.with_size_mm(150.0);
     let design = doc.to_design(&opts).unwrap();
     // No folder known, so `demo.png` does not resolve: the embedded data is used.
     assert_eq!(design.image, ImageSource::Embedded(tiny_png()));

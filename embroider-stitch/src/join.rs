@@ -7,10 +7,9 @@
 //! A minimum spanning tree (Kruskal, deterministic tie-breaking) is walked depth first, so
 //! every tree edge is sewn twice, out and back, as the paper says.
 
-use embroider_core::{
-    DensityField, LineTriangulation, Point, Region, require_positive, require_range,
-    triangulate_lines,
-};
+use embroider_core::{DensityField, LineTriangulation, Point, Region, triangulate_lines};
+
+use embroider_core::internals::{require_positive, require_range};
 
 use crate::Error;
 use crate::error::check_finite;
@@ -18,6 +17,7 @@ use embroider_core::pt;
 
 /// Parameters of [`join_lines`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct JoinParams {
     /// Where the layer should start: the path starts at the line vertex nearest to this point
     /// (the end of the previous layer, say). `None` starts at the first vertex of the first
@@ -80,22 +80,38 @@ pub const ACROSS_WEIGHT: f64 = 0.0;
 
 impl Default for JoinParams {
     fn default() -> JoinParams {
-        JoinParams {
-            entry: None,
-            min_density: 0.05,
-            merge_tolerance_mm: 1e-6,
-            max_bridge_candidates: 1_000_000,
-            across_weight: ACROSS_WEIGHT,
-            single_route: true,
-            across_factor: ACROSS_FACTOR,
-            along_cone_deg: 25.0,
-            along_reach_mm: 4.0,
-            max_connector_mm: 0.0,
-        }
+        JoinParams::DEFAULT
     }
 }
 
+embroider_core::setters!(JoinParams {
+    with_entry => entry: Option<Point>,
+    with_min_density => min_density: f64,
+    with_merge_tolerance_mm => merge_tolerance_mm: f64,
+    with_max_bridge_candidates => max_bridge_candidates: usize,
+    with_across_weight => across_weight: f64,
+    with_single_route => single_route: bool,
+    with_across_factor => across_factor: f64,
+    with_along_cone_deg => along_cone_deg: f64,
+    with_along_reach_mm => along_reach_mm: f64,
+    with_max_connector_mm => max_connector_mm: f64,
+});
+
 impl JoinParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: JoinParams = JoinParams {
+        entry: None,
+        min_density: 0.05,
+        merge_tolerance_mm: 1e-6,
+        max_bridge_candidates: 1_000_000,
+        across_weight: ACROSS_WEIGHT,
+        single_route: true,
+        across_factor: ACROSS_FACTOR,
+        along_cone_deg: 25.0,
+        along_reach_mm: 4.0,
+        max_connector_mm: 0.0,
+    };
+
     /// Rejects NaN, zero and negative values.
     pub fn validate(&self) -> Result<(), Error> {
         require_positive("min_density", self.min_density)?;

@@ -44,6 +44,9 @@ pub use design::{
     ColorBlock, Command, CommandCounts, Design, MAX_COORDINATE_MM, Stitch, StitchLengths,
     placeholder_thread,
 };
+/// The layer below (points, threads, regions, the engine), re-exported so callers name the
+/// same version.
+pub use embroider_core;
 pub use embroider_core::{Catalogue, Point, Thread, pt};
 pub use error::Error;
 pub use formats::{
@@ -52,8 +55,8 @@ pub use formats::{
 };
 #[cfg(feature = "join")]
 pub use join::{
-    ACROSS_FACTOR, ACROSS_WEIGHT, JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, admissible,
-    join_lines, join_lines_with,
+    ACROSS_FACTOR, ACROSS_WEIGHT, JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, join_lines,
+    join_lines_with,
 };
 pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
 #[cfg(feature = "preview")]
@@ -61,3 +64,11 @@ pub use preview::{
     MAX_PREVIEW_PIXELS, PreviewParams, encode_png, render_compare, render_png, render_svg,
     render_svg_with_connectors, write_png,
 };
+
+/// Checks the tests and benchmarks share with the crate, public only for them and with no
+/// stability promise.
+#[doc(hidden)]
+pub mod internals {
+    #[cfg(feature = "join")]
+    pub use crate::join::admissible;
+}

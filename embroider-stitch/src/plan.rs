@@ -5,14 +5,16 @@
 //! chords that follow the path within a tolerance, needle points at sharp turns so the thread
 //! turns there, and lock stitches where the thread starts and ends.
 
+use embroider_core::Point;
 use embroider_core::Thread;
-use embroider_core::{Point, require_positive, require_range};
+use embroider_core::internals::{require_positive, require_range};
 
 use crate::error::check_finite;
 use crate::{Command, Design, Error};
 
 /// Parameters of [`plan_stitches`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct PlanParams {
     /// Longest stitch, in mm. Default: 3 mm (Ink/Stitch's fill default; running stitches of
     /// 2 to 4 mm are usual, over about 7 mm they snag).
@@ -44,19 +46,32 @@ pub struct PlanParams {
 
 impl Default for PlanParams {
     fn default() -> PlanParams {
-        PlanParams {
-            max_stitch_mm: 3.0,
-            min_stitch_mm: 0.5,
-            min_corner_stitch_mm: 0.45,
-            tolerance_mm: 0.1,
-            corner_angle_deg: 60.0,
-            tie_stitches: 3,
-            tie_stitch_mm: 0.6,
-        }
+        PlanParams::DEFAULT
     }
 }
 
+embroider_core::setters!(PlanParams {
+    with_max_stitch_mm => max_stitch_mm: f64,
+    with_min_stitch_mm => min_stitch_mm: f64,
+    with_min_corner_stitch_mm => min_corner_stitch_mm: f64,
+    with_tolerance_mm => tolerance_mm: f64,
+    with_corner_angle_deg => corner_angle_deg: f64,
+    with_tie_stitches => tie_stitches: usize,
+    with_tie_stitch_mm => tie_stitch_mm: f64,
+});
+
 impl PlanParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: PlanParams = PlanParams {
+        max_stitch_mm: 3.0,
+        min_stitch_mm: 0.5,
+        min_corner_stitch_mm: 0.45,
+        tolerance_mm: 0.1,
+        corner_angle_deg: 60.0,
+        tie_stitches: 3,
+        tie_stitch_mm: 0.6,
+    };
+
     /// Rejects NaN, zero and negative values, a minimum above the maximum and a corner
     /// minimum above the minimum.
     pub fn validate(&self) -> Result<(), Error> {
@@ -392,6 +407,7 @@ fn point_at_distance(u: Point, v: Point, c: Point, r: f64) -> Point {
 
 /// Parameters of [`add_layer`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct LayerParams {
     /// A travel between layers of the same thread longer than this, in mm, is cut (trim
     /// before the jump); shorter travels stay jumps that later stitches cover. Default: 2 mm
@@ -400,13 +416,22 @@ pub struct LayerParams {
     pub trim_threshold_mm: f64,
 }
 
+impl LayerParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: LayerParams = LayerParams {
+        trim_threshold_mm: 2.0,
+    };
+}
+
 impl Default for LayerParams {
     fn default() -> LayerParams {
-        LayerParams {
-            trim_threshold_mm: 2.0,
-        }
+        LayerParams::DEFAULT
     }
 }
+
+embroider_core::setters!(LayerParams {
+    with_trim_threshold_mm => trim_threshold_mm: f64,
+});
 
 impl LayerParams {
     /// Rejects NaN, zero and negative values.

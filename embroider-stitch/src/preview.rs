@@ -7,7 +7,9 @@
 
 use std::io::Write;
 
-use embroider_core::{BBox, Point, pt, require_positive};
+use embroider_core::{BBox, Point, pt};
+
+use embroider_core::internals::require_positive;
 use image::{ImageEncoder, RgbImage};
 use tiny_skia::{PathBuilder, Pixmap, Transform};
 
@@ -20,6 +22,7 @@ pub const MAX_PREVIEW_PIXELS: u64 = 50_000_000;
 
 /// Parameters of [`render_svg`] and [`render_png`].
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct PreviewParams {
     /// Drawn width of a thread, in mm. Default: [`embroider_core::DEFAULT_THREAD_WIDTH_MM`],
     /// 0.4 mm; draw with the width the design was planned for.
@@ -36,22 +39,33 @@ pub struct PreviewParams {
 
 impl Default for PreviewParams {
     fn default() -> PreviewParams {
-        PreviewParams {
-            thread_width_mm: embroider_core::DEFAULT_THREAD_WIDTH_MM,
-            px_per_mm: 10.0,
-            fabric: [0xF4, 0xEF, 0xE1],
-            margin_mm: 2.0,
-            show_jumps: true,
-        }
+        PreviewParams::DEFAULT
     }
 }
 
+embroider_core::setters!(PreviewParams {
+    with_thread_width_mm => thread_width_mm: f64,
+    with_px_per_mm => px_per_mm: f64,
+    with_fabric => fabric: [u8; 3],
+    with_margin_mm => margin_mm: f64,
+    with_show_jumps => show_jumps: bool,
+});
+
 impl PreviewParams {
+    /// The defaults written on each field.
+    pub const DEFAULT: PreviewParams = PreviewParams {
+        thread_width_mm: embroider_core::DEFAULT_THREAD_WIDTH_MM,
+        px_per_mm: 10.0,
+        fabric: [0xF4, 0xEF, 0xE1],
+        margin_mm: 2.0,
+        show_jumps: true,
+    };
+
     /// Rejects NaN, zero and negative values (the margin may be zero).
     pub fn validate(&self) -> Result<(), Error> {
         require_positive("thread_width_mm", self.thread_width_mm)?;
         require_positive("px_per_mm", self.px_per_mm)?;
-        embroider_core::require_range("margin_mm", self.margin_mm, 0.0, 1e4)?;
+        embroider_core::internals::require_range("margin_mm", self.margin_mm, 0.0, 1e4)?;
         Ok(())
     }
 }

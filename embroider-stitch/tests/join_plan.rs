@@ -5,10 +5,11 @@ use std::collections::HashMap;
 
 use embroider_core::Thread;
 use embroider_core::{Point, Region, pt, triangulate_lines};
+use embroider_stitch::internals::admissible;
 use embroider_stitch::{
     Command, Design, Format, JoinEdgeKind, JoinParams, JoinedPath, LayerParams, PlanParams,
-    PreviewParams, add_layer, admissible, join_lines, join_lines_with, plan_stitches, render_png,
-    render_svg, render_svg_with_connectors, write_png,
+    PreviewParams, add_layer, join_lines, join_lines_with, plan_stitches, render_png, render_svg,
+    render_svg_with_connectors, write_png,
 };
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
@@ -184,16 +185,16 @@ proptest! {
         let region = star(&radii);
         let lines = lines_in(&region, spacing, step, wave, phase);
         prop_assume!(!lines.is_empty());
-        let params = JoinParams { entry: Some(pt(0.0, 0.0)), ..JoinParams::default() };
+        let params = JoinParams::DEFAULT.with_entry(Some(pt(0.0, 0.0)));
         let j = join_lines(&region, &lines, &alpha, &params).unwrap();
         check_joined(&region, &lines, &j, false, 0.0);
         // The paper's closed walk, and a cut at the lines' spacing.
-        let closed = JoinParams { single_route: false, ..params.clone() };
+        let closed = params.clone().with_single_route(false);
         let c = join_lines(&region, &lines, &alpha, &closed).unwrap();
         check_joined(&region, &lines, &c, true, 0.0);
         prop_assert_eq!(&c.tree, &j.tree);
         let max = spacing * 1.2;
-        let cut = JoinParams { max_connector_mm: max, ..params.clone() };
+        let cut = params.clone().with_max_connector_mm(max);
         let k = join_lines(&region, &lines, &alpha, &cut).unwrap();
         check_joined(&region, &lines, &k, false, max);
         prop_assert!(k.jumps >= j.jumps);
@@ -241,7 +242,7 @@ proptest! {
         prop_assert_eq!(j.jumps, 0);
         prop_assert_eq!(j.components, 1);
         prop_assert_eq!(j.runs().count(), 1);
-        let closed = JoinParams { single_route: false, ..JoinParams::default() };
+        let closed = JoinParams::DEFAULT.with_single_route(false);
         let c = join_lines(&region, &lines, &alpha, &closed).unwrap();
         check_joined(&region, &lines, &c, true, 0.0);
         prop_assert_eq!(c.points.first(), c.points.last());
@@ -313,7 +314,7 @@ proptest! {
 
     #[test]
     fn stitches_respect_lengths_and_tolerance(path in wiggly_path()) {
-        let params = PlanParams { tie_stitches: 0, ..PlanParams::default() };
+        let params = PlanParams::DEFAULT.with_tie_stitches(0);
         let s = plan_stitches(&path, &params).unwrap();
         prop_assert_eq!(s.first(), path.first());
         prop_assert_eq!(s.last(), path.last());
@@ -501,10 +502,7 @@ fn png_preview_shows_the_stitches() {
     let mut again = Vec::new();
     write_png(&d, &p, &mut again).unwrap();
     assert_eq!(again, png);
-    let huge = PreviewParams {
-        px_per_mm: 1e4,
-        ..PreviewParams::default()
-    };
+    let huge = PreviewParams::DEFAULT.with_px_per_mm(1e4);
     assert!(render_png(&d, &huge).is_err());
 }
 

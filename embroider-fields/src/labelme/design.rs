@@ -11,8 +11,8 @@ use embroider_core::{BBox, Point, Region};
 use super::document::{ImageSource, LabelmeDocument, Shape};
 use super::labels::ShapeRole;
 use super::validate::{
-    DesignOptions, PixelTransform, check_points, dedup_outline, point_count, reaches_into,
-    wrong_type,
+    DesignOptions, PixelTransform, check_outline_shape, check_stroke_shape, dedup_outline,
+    reaches_into,
 };
 use crate::error::Error;
 use crate::strokes::Stroke;
@@ -87,13 +87,7 @@ impl LabelmeDocument {
                     shape_type: shape.shape_type.clone(),
                 }),
                 ShapeRole::Region(n) => {
-                    if shape.shape_type != "polygon" {
-                        return Err(wrong_type(src, index, shape, "region outline", "a polygon"));
-                    }
-                    check_points(src, index, shape)?;
-                    if shape.points.len() < 3 {
-                        return Err(point_count(src, index, shape, "a polygon needs at least 3"));
-                    }
+                    check_outline_shape(src, index, shape)?;
                     if let Some(&first) = region_shapes.get(&n) {
                         return Err(Error::DuplicateRegion {
                             source_name: src.to_owned(),
@@ -105,31 +99,7 @@ impl LabelmeDocument {
                     region_shapes.insert(n, index);
                 }
                 ShapeRole::Direction(n) => {
-                    match shape.shape_type.as_str() {
-                        "line" | "linestrip" => {}
-                        _ => {
-                            return Err(wrong_type(
-                                src,
-                                index,
-                                shape,
-                                "direction stroke",
-                                "a line or linestrip",
-                            ));
-                        }
-                    }
-                    check_points(src, index, shape)?;
-                    let count = shape.points.len();
-                    if shape.shape_type == "line" && count != 2 {
-                        return Err(point_count(src, index, shape, "a line needs exactly 2"));
-                    }
-                    if count < 2 {
-                        return Err(point_count(
-                            src,
-                            index,
-                            shape,
-                            "a linestrip needs at least 2",
-                        ));
-                    }
+                    check_stroke_shape(src, index, shape)?;
                     stroke_shapes.push((index, n));
                 }
             }

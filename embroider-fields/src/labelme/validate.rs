@@ -2,7 +2,9 @@
 
 use std::collections::BTreeMap;
 
-use embroider_core::{BBox, Point, Region, pt, require_range};
+use embroider_core::{BBox, Point, Region, pt};
+
+use embroider_core::internals::require_range;
 
 use super::MAX_COORDINATE_PX;
 use super::document::{LabelmeDocument, Shape};
@@ -57,6 +59,45 @@ pub(super) fn check_points(src: &str, index: usize, shape: &Shape) -> Result<(),
     }
 }
 
+/// A region outline must be a polygon of at least 3 finite points.
+pub(super) fn check_outline_shape(src: &str, index: usize, shape: &Shape) -> Result<(), Error> {
+    if shape.shape_type != "polygon" {
+        return Err(wrong_type(src, index, shape, "region outline", "a polygon"));
+    }
+    check_points(src, index, shape)?;
+    if shape.points.len() < 3 {
+        return Err(point_count(src, index, shape, "a polygon needs at least 3"));
+    }
+    Ok(())
+}
+
+/// A direction stroke must be a line of exactly 2 finite points or a linestrip of at least 2.
+pub(super) fn check_stroke_shape(src: &str, index: usize, shape: &Shape) -> Result<(), Error> {
+    if !matches!(shape.shape_type.as_str(), "line" | "linestrip") {
+        return Err(wrong_type(
+            src,
+            index,
+            shape,
+            "direction stroke",
+            "a line or linestrip",
+        ));
+    }
+    check_points(src, index, shape)?;
+    let count = shape.points.len();
+    if shape.shape_type == "line" && count != 2 {
+        return Err(point_count(src, index, shape, "a line needs exactly 2"));
+    }
+    if count < 2 {
+        return Err(point_count(
+            src,
+            index,
+            shape,
+            "a linestrip needs at least 2",
+        ));
+    }
+    Ok(())
+}
+
 /// Drops exact consecutive duplicates and closing points equal to the first.
 pub(super) fn dedup_outline(mut points: Vec<Point>) -> Vec<Point> {
     points.dedup();
@@ -75,6 +116,7 @@ pub(super) fn reaches_into(region: &Region, stroke: &Stroke) -> bool {
 
 /// Options for [`LabelmeDocument::to_design`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct DesignOptions {
     /// The longest side of the bounding box of all regions, in mm. Default: 100 mm (the
     /// authors' convention: the design is normalised to its longest side, then scaled to the
@@ -84,11 +126,18 @@ pub struct DesignOptions {
 
 impl Default for DesignOptions {
     fn default() -> DesignOptions {
-        DesignOptions { size_mm: 100.0 }
+        DesignOptions::DEFAULT
     }
 }
 
+embroider_core::setters!(DesignOptions {
+    with_size_mm => size_mm: f64,
+});
+
 impl DesignOptions {
+    /// The defaults written on each field.
+    pub const DEFAULT: DesignOptions = DesignOptions { size_mm: 100.0 };
+
     /// Rejects a NaN, infinite or absurd size (outside 1 to 2000 mm).
     pub fn validate(&self) -> Result<(), Error> {
         require_range("size_mm", self.size_mm, 1.0, 2000.0)?;
@@ -178,7 +227,10 @@ mod tests {
     fn options_validation() {
         assert!(DesignOptions::default().validate().is_ok());
         for bad in [f64::NAN, 0.0, -5.0, 0.5, 2000.5, f64::INFINITY] {
-            let e = DesignOptions { size_mm: bad }.validate().unwrap_err();
+            let e = DesignOptions::DEFAULT
+                .with_size_mm(bad)
+                .validate()
+                .unwrap_err();
             assert!(e.to_string().contains("size_mm"), "{e}");
         }
     }

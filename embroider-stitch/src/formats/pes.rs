@@ -782,23 +782,30 @@ pub fn read_pes(r: impl Read) -> Result<Design, Error> {
     let end = (block + len).clamp(stitches_at, bytes.len());
     let data = &bytes[stitches_at..end];
 
+    decode_pec_stitches(data)?.finish(name, palette)
+}
+
+/// One PEC coordinate: (value, jump and trim flags, bytes it took): seven bits signed, or
+/// with the long flag twelve bits signed over two bytes carrying the flags.
+fn pec_value(data: &[u8], i: usize) -> Option<(i64, u8, usize)> {
+    let v1 = *data.get(i)?;
+    if v1 & LONG_FLAG == 0 {
+        let v = i64::from(v1);
+        return Some((if v > 63 { v - 128 } else { v }, 0, 1));
+    }
+    let v2 = *data.get(i + 1)?;
+    let v = (i64::from(v1 & 0x0F) << 8) | i64::from(v2);
+    Some((
+        if v > 0x7FF { v - 0x1000 } else { v },
+        v1 & (JUMP_FLAG | TRIM_FLAG),
+        2,
+    ))
+}
+
+/// The PEC stitch block's records up to its end mark (or a record cut short), as commands.
+fn decode_pec_stitches(data: &[u8]) -> Result<Builder, Error> {
     let mut b = Builder::new(SPEC.name, data.len() / 2 + 1);
     let mut i = 0;
-    // One value: (value, flags), and how many bytes it took.
-    let value = |i: usize| -> Option<(i64, u8, usize)> {
-        let v1 = *data.get(i)?;
-        if v1 & LONG_FLAG == 0 {
-            let v = i64::from(v1);
-            return Some((if v > 63 { v - 128 } else { v }, 0, 1));
-        }
-        let v2 = *data.get(i + 1)?;
-        let v = (i64::from(v1 & 0x0F) << 8) | i64::from(v2);
-        Some((
-            if v > 0x7FF { v - 0x1000 } else { v },
-            v1 & (JUMP_FLAG | TRIM_FLAG),
-            2,
-        ))
-    };
     while let Some(&v1) = data.get(i) {
         if v1 == 0xFF {
             break;
@@ -808,8 +815,10 @@ pub fn read_pes(r: impl Read) -> Result<Design, Error> {
             i += 3;
             continue;
         }
-        let Some((dx, fx, nx)) = value(i) else { break };
-        let Some((dy, fy, ny)) = value(i + nx) else {
+        let Some((dx, fx, nx)) = pec_value(data, i) else {
+            break;
+        };
+        let Some((dy, fy, ny)) = pec_value(data, i + nx) else {
             break;
         };
         i += nx + ny;
@@ -825,7 +834,7 @@ pub fn read_pes(r: impl Read) -> Result<Design, Error> {
             b.push(Command::Stitch, dx, dy)?;
         }
     }
-    b.finish(name, palette)
+    Ok(b)
 }
 
 #[cfg(test)]

@@ -1,11 +1,11 @@
 //! From streamlines to machine files (paper section 3.5 and after).
 //!
-//! Joining a layer's streamlines into one continuous path ([`join_lines`], paper
+//! Joining a layer's streamlines into one continuous path (`join_lines`, paper
 //! section 3.5), planning needle points along it ([`plan_stitches`], with lock stitches) and
 //! appending layers to a design ([`add_layer`]); the [`Design`] model (threads, colour
 //! blocks and stitch records in design millimetres, y down) and the machine formats that
-//! read and write it: Tajima DST, Melco EXP, Brother PES (version 6 with its thread list, and its PEC block) and
-//! Janome JEF; SVG and PNG previews ([`render_svg`], [`render_png`]). The whole-design
+//! read and write it: Tajima DST, Melco EXP, Brother PES (version 6 with its thread list,
+//! and its PEC block) and Janome JEF; SVG and PNG previews (`render_svg`, `render_png`). The whole-design
 //! pipeline that ties them to the other crates is `embroider_cli::convert`.
 //!
 //! ```
@@ -25,10 +25,14 @@
 //! # Ok::<(), embroider_stitch::Error>(())
 //! ```
 //!
+//! # Features
+//!
 //! A crate that only reads or writes machine files needs nothing else: [`Design`],
 //! [`Thread`], [`Catalogue`] and [`pt`] are here, and with `default-features = false` the
 //! build leaves out the joiner (feature `join`: the triangulation and the engine's solver
-//! in `embroider-core`) and the PNG preview (feature `preview`: the `image` crate).
+//! in `embroider-core`: `join_lines`, `JoinParams`) and the previews (feature `preview`:
+//! tiny-skia and the `image` crate; `render_svg`, `render_png`). Both are on by default.
+//! (Those items are named, not linked, here so the documentation builds without them.)
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 
 mod design;

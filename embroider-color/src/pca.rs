@@ -25,6 +25,8 @@ use crate::par::{self, BLOCK_ROWS};
 use embroider_core::{GridSpec, Region, ScalarGrid, pt, require_positive, require_range};
 use image::RgbImage;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use std::borrow::Cow;
+use std::ops::Range;
 
 /// The space in which colours are blended and the PCA runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -192,49 +194,148 @@ fn extract_with_threads(
     threads: usize,
 ) -> Result<RegionTone, Error> {
     params.validate()?;
+    check_mask_size(image, mask)?;
+    let pixels = mask.count();
+
+    // Steps 1 and 2: the region's box, denoised or not, and the statistics pixels.
+    let rgb = region_rgb(image, mask, params.bilateral.as_ref(), threads);
+    let px = BoxPixels {
+        rgb: &rgb,
+        w: mask.width() as usize,
+        h: mask.height() as usize,
+        threads,
+    };
+    let (stats_mask, sample_pixels) = statistics_pixels(mask, pixels, params.border_px);
+    let sample = stats_mask.inside();
+
+    // Step 3: PCA in CMY of the blend space.
+    let cmy = cmy_table(params.space);
+    let (mean, cov) = moments(&px, sample, sample_pixels, &cmy);
+    let (axis, explained_variance) = principal_axis(&cov);
+
+    // Step 4: robust end points on the axis.
+    let proj = Projection::new(&axis, &mean, &cmy);
+    let ends = end_points(&px, sample, sample_pixels, &proj, (&mean, &axis), params);
+    let end_delta_e = delta_e2000(ends.lo, ends.hi);
+    let mean_color = cmy_to_color(mean, params.space);
+
+    // Steps 5 and 6: one colour, or the dominant end as the background.
+    let layers = if end_delta_e < params.flat_delta_e || ends.p_hi <= ends.p_lo {
+        Layers::flat(mean_color)
+    } else {
+        two_layers(&px, mask.inside(), pixels, &proj, &ends)
+    };
+    let tone = tone_grid(mask, threads, |k| layers.rule.t(&proj, &rgb[k]));
+    Ok(RegionTone {
+        s1: layers.s1,
+        s2: layers.s2,
+        tone,
+        stats: ToneStats {
+            pixels,
+            sample_pixels,
+            outliers: ends.outliers,
+            explained_variance,
+            axis: [axis[0], axis[1], axis[2]],
+            mean: mean_color,
+            end_delta_e,
+            foreground_share: layers.foreground_share,
+        },
+    })
+}
+
+/// Fails unless `mask` was built for an image of `image`'s size.
+fn check_mask_size(image: &RgbImage, mask: &PixelMask) -> Result<(), Error> {
     if mask.image_size() != (image.width(), image.height()) {
         return Err(Error::MaskMismatch {
             mask: mask.image_size(),
             image: (image.width(), image.height()),
         });
     }
-    let (w, h) = (mask.width() as usize, mask.height() as usize);
-    let pixels = mask.count();
+    Ok(())
+}
 
-    // The region's box, denoised or not.
-    let rgb = region_rgb(image, mask, params.bilateral.as_ref(), threads);
+/// The 8-bit colours of a region's box (row-major, `w` per row) and the threads to
+/// reduce over them with.
+struct BoxPixels<'a> {
+    rgb: &'a [[u8; 3]],
+    w: usize,
+    h: usize,
+    threads: usize,
+}
 
-    // Statistics pixels: eroded away from the outline unless that leaves too few. The mask
-    // holds at least one pixel (`PixelMask::rasterize` guarantees it), so neither is empty.
-    let eroded = mask.eroded(params.border_px);
+impl BoxPixels<'_> {
+    /// The colours of the pixels of `rows` that `selected` holds, in row order.
+    fn selected<'s>(
+        &'s self,
+        selected: &'s [bool],
+        rows: Range<usize>,
+    ) -> impl Iterator<Item = &'s [u8; 3]> + 's {
+        let at = rows.start * self.w..rows.end * self.w;
+        self.rgb[at.clone()]
+            .iter()
+            .zip(&selected[at])
+            .filter(|(_, s)| **s)
+            .map(|(c, _)| c)
+    }
+
+    /// Rows per block for the reductions that merge exactly (counts and extremes), which
+    /// may therefore depend on the number of threads: four blocks per thread, few
+    /// histograms but enough blocks to share.
+    fn exact_band(&self) -> usize {
+        self.h.div_ceil(4 * self.threads.max(1))
+    }
+}
+
+/// Step 1's statistics pixels: the mask eroded away from the outline unless that leaves
+/// fewer than a quarter of its `pixels`, and their number. The mask holds at least one
+/// pixel (`PixelMask::rasterize` guarantees it), so neither is empty.
+fn statistics_pixels(
+    mask: &PixelMask,
+    pixels: usize,
+    border_px: u32,
+) -> (Cow<'_, PixelMask>, usize) {
+    let eroded = mask.eroded(border_px);
     let eroded_count = eroded.count();
-    let (sample, sample_pixels) = if params.border_px > 0 && 4 * eroded_count >= pixels {
-        (eroded.inside(), eroded_count)
+    if border_px > 0 && 4 * eroded_count >= pixels {
+        (Cow::Owned(eroded), eroded_count)
     } else {
-        (mask.inside(), pixels)
-    };
+        (Cow::Borrowed(mask), pixels)
+    }
+}
 
-    // CMY of each 8-bit code in the blend space.
+/// CMY of each 8-bit code in the blend space.
+fn cmy_table(space: ToneSpace) -> [f64; 256] {
     let lin = srgb_to_linear_lut();
     let mut cmy = [0.0f64; 256];
     for (v, c) in cmy.iter_mut().enumerate() {
-        *c = match params.space {
+        *c = match space {
             ToneSpace::LinearLight => 1.0 - lin[v],
             ToneSpace::Encoded => 1.0 - v as f64 / 255.0,
         };
     }
-    let to_color = |c: Vector3<f64>| -> Color {
-        let rgb = [1.0 - c[0], 1.0 - c[1], 1.0 - c[2]].map(|v| v.clamp(0.0, 1.0));
-        match params.space {
-            ToneSpace::LinearLight => Color::from_linear(rgb),
-            ToneSpace::Encoded => Color::from_srgb(rgb),
-        }
-    };
+    cmy
+}
 
-    // Mean and covariance, accumulated around a shift (the first sample pixel) so that
-    // nearly flat regions do not lose their variance to cancellation.
-    let first = (0..w * h).find(|&k| sample[k]).unwrap_or(0);
-    let shift = rgb[first].map(|v| cmy[usize::from(v)]);
+/// The colour of CMY `c` of the blend space, clamped into the RGB cube.
+fn cmy_to_color(c: Vector3<f64>, space: ToneSpace) -> Color {
+    let rgb = [1.0 - c[0], 1.0 - c[1], 1.0 - c[2]].map(|v| v.clamp(0.0, 1.0));
+    match space {
+        ToneSpace::LinearLight => Color::from_linear(rgb),
+        ToneSpace::Encoded => Color::from_srgb(rgb),
+    }
+}
+
+/// Step 3's mean and covariance in CMY of the `sample_pixels` pixels that `sample`
+/// holds, accumulated around a shift (the first sample pixel) so that nearly flat regions
+/// do not lose their variance to cancellation.
+fn moments(
+    px: &BoxPixels<'_>,
+    sample: &[bool],
+    sample_pixels: usize,
+    cmy: &[f64; 256],
+) -> (Vector3<f64>, Matrix3<f64>) {
+    let first = (0..px.w * px.h).find(|&k| sample[k]).unwrap_or(0);
+    let shift = px.rgb[first].map(|v| cmy[usize::from(v)]);
     let mut shifted = [[0.0f64; 256]; 3];
     for k in 0..3 {
         for v in 0..256 {
@@ -242,10 +343,9 @@ fn extract_with_threads(
         }
     }
     let mut m = [0.0f64; 9];
-    let parts = par::map_blocks(h, BLOCK_ROWS, threads, |rows| {
+    let parts = par::map_blocks(px.h, BLOCK_ROWS, px.threads, |rows| {
         let mut m = [0.0f64; 9];
-        let at = rows.start * w..rows.end * w;
-        for (c, _) in rgb[at.clone()].iter().zip(&sample[at]).filter(|(_, s)| **s) {
+        for c in px.selected(sample, rows) {
             let (x, y, z) = (
                 shifted[0][usize::from(c[0])],
                 shifted[1][usize::from(c[1])],
@@ -272,8 +372,13 @@ fn extract_with_threads(
     let mean_d = Vector3::new(m[0], m[1], m[2]) / n;
     let second = Matrix3::new(m[3], m[4], m[5], m[4], m[6], m[7], m[5], m[7], m[8]) / n;
     let cov = second - mean_d * mean_d.transpose();
-    let mean = Vector3::from(shift) + mean_d;
-    let eig = SymmetricEigen::new(cov);
+    (Vector3::from(shift) + mean_d, cov)
+}
+
+/// Step 3's first principal axis of `cov` (a unit vector, its largest component
+/// positive so that the sign is deterministic) and the share of the variance along it.
+fn principal_axis(cov: &Matrix3<f64>) -> (Vector3<f64>, f64) {
+    let eig = SymmetricEigen::new(*cov);
     let (imax, &lmax) = eig
         .eigenvalues
         .iter()
@@ -296,46 +401,130 @@ fn extract_with_threads(
     if axis[big.unwrap_or(0)] < 0.0 {
         axis = -axis;
     }
+    (axis, explained_variance)
+}
 
-    // Projections p = (c - mean) . axis, by per-channel tables.
-    let mut lut = [[0.0f64; 256]; 3];
-    for k in 0..3 {
-        for v in 0..256 {
-            lut[k][v] = axis[k] * (cmy[v] - mean[k]);
+/// Step 4's projections `p = (c - mean) . axis` of 8-bit colours, by per-channel tables.
+struct Projection {
+    lut: [[f64; 256]; 3],
+}
+
+impl Projection {
+    fn new(axis: &Vector3<f64>, mean: &Vector3<f64>, cmy: &[f64; 256]) -> Projection {
+        let mut lut = [[0.0f64; 256]; 3];
+        for k in 0..3 {
+            for v in 0..256 {
+                lut[k][v] = axis[k] * (cmy[v] - mean[k]);
+            }
         }
+        Projection { lut }
     }
-    let project = |c: &[u8; 3]| {
-        lut[0][usize::from(c[0])] + lut[1][usize::from(c[1])] + lut[2][usize::from(c[2])]
-    };
 
-    // Robust end points: core between the q and 1 - q quantiles, fence m core widths out.
-    // The quantiles come from a fine histogram of the projections (65,536 bins over their
-    // a-priori range, about 3e-5 wide in CMY units); the end points themselves are exact
-    // projections of pixels.
-    let (lo_b, hi_b) = (0..3).fold((0.0, 0.0), |(lo, hi), k| {
-        let (mn, mx) = lut[k]
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
-        (lo + mn, hi + mx)
-    });
-    const BINS: usize = 1 << 16;
+    fn at(&self, c: &[u8; 3]) -> f64 {
+        self.lut[0][usize::from(c[0])]
+            + self.lut[1][usize::from(c[1])]
+            + self.lut[2][usize::from(c[2])]
+    }
+
+    /// The a-priori range of the projections: the sums of the tables' extremes.
+    fn range(&self) -> (f64, f64) {
+        (0..3).fold((0.0, 0.0), |(lo, hi), k| {
+            let (mn, mx) = self.lut[k]
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            (lo + mn, hi + mx)
+        })
+    }
+}
+
+/// Step 4's end points: projections `p_lo <= p_hi` and their colours, and the number of
+/// statistics pixels rejected as outliers.
+struct Ends {
+    p_lo: f64,
+    p_hi: f64,
+    lo: Color,
+    hi: Color,
+    outliers: usize,
+}
+
+/// Step 4: the extreme inlier projections of the statistics pixels, clipped so that the
+/// end colours on the line `mean + p axis` stay inside the RGB cube.
+fn end_points(
+    px: &BoxPixels<'_>,
+    sample: &[bool],
+    sample_pixels: usize,
+    proj: &Projection,
+    (mean, axis): (&Vector3<f64>, &Vector3<f64>),
+    params: &ToneParams,
+) -> Ends {
+    let (f_lo, f_hi) = fences(px, sample, sample_pixels, proj, params);
+    let (p_lo, p_hi, outliers) = inlier_range(px, sample, proj, f_lo, f_hi);
+    let (p_lo, p_hi) = clip_to_cube(p_lo, p_hi, mean, axis);
+    Ends {
+        p_lo,
+        p_hi,
+        lo: cmy_to_color(mean + axis * p_lo, params.space),
+        hi: cmy_to_color(mean + axis * p_hi, params.space),
+        outliers,
+    }
+}
+
+/// Bins of the histogram of the projections.
+const BINS: usize = 1 << 16;
+
+/// Step 4's outlier fences: the core between the `q` and `1 - q` quantiles of the
+/// projections, widened by `m` core widths on each side. The quantiles come from a fine
+/// histogram of the projections ([`BINS`] bins over their a-priori range, about 3e-5
+/// wide in CMY units); the end points themselves are exact projections of pixels.
+fn fences(
+    px: &BoxPixels<'_>,
+    sample: &[bool],
+    sample_pixels: usize,
+    proj: &Projection,
+    params: &ToneParams,
+) -> (f64, f64) {
+    let (lo_b, hi_b) = proj.range();
     let scale = if hi_b > lo_b {
         (BINS - 1) as f64 / (hi_b - lo_b)
     } else {
         0.0
     };
-    let bin_of = |p: f64| (((p - lo_b) * scale) as usize).min(BINS - 1);
-    // Counts and extremes merge exactly, so these blocks may depend on the number of
-    // threads: four per thread, few histograms but enough blocks to share.
-    let band = h.div_ceil(4 * threads.max(1));
+    let hist = histogram(px, sample, |c| {
+        (((proj.at(c) - lo_b) * scale) as usize).min(BINS - 1)
+    });
+    let last = sample_pixels - 1;
+    let lo_rank = ((params.outlier_quantile * last as f64).floor() as usize).min(last);
+    let hi_rank =
+        (((1.0 - params.outlier_quantile) * last as f64).ceil() as usize).clamp(lo_rank, last);
+    let edge = |b: usize| lo_b + b as f64 / scale.max(f64::MIN_POSITIVE);
+    let (q_lo, q_hi) = if scale > 0.0 {
+        (
+            edge(quantile_bin(&hist, lo_rank)),
+            edge(quantile_bin(&hist, hi_rank) + 1),
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    let width = q_hi - q_lo;
+    (
+        q_lo - params.outlier_margin * width,
+        q_hi + params.outlier_margin * width,
+    )
+}
+
+/// The counts of the statistics pixels per bin (`bin_of` their colour).
+fn histogram(
+    px: &BoxPixels<'_>,
+    sample: &[bool],
+    bin_of: impl Fn(&[u8; 3]) -> usize + Sync,
+) -> Vec<u32> {
     let mut hist = vec![0u32; BINS];
-    for part in par::map_blocks(h, band, threads, |rows| {
+    for part in par::map_blocks(px.h, px.exact_band(), px.threads, |rows| {
         let mut hist = vec![0u32; BINS];
-        let at = rows.start * w..rows.end * w;
-        for (c, _) in rgb[at.clone()].iter().zip(&sample[at]).filter(|(_, s)| **s) {
-            hist[bin_of(project(c))] += 1;
+        for c in px.selected(sample, rows) {
+            hist[bin_of(c)] += 1;
         }
         hist
     }) {
@@ -343,37 +532,35 @@ fn extract_with_threads(
             *a += b;
         }
     }
-    let quantile_bin = |rank: usize| {
-        let mut acc = 0usize;
-        for (b, &c) in hist.iter().enumerate() {
-            acc += c as usize;
-            if acc > rank {
-                return b;
-            }
+    hist
+}
+
+/// The bin of `hist` that holds the value of rank `rank` (from 0).
+fn quantile_bin(hist: &[u32], rank: usize) -> usize {
+    let mut acc = 0usize;
+    for (b, &c) in hist.iter().enumerate() {
+        acc += c as usize;
+        if acc > rank {
+            return b;
         }
-        BINS - 1
-    };
-    let last = sample_pixels - 1;
-    let lo_rank = ((params.outlier_quantile * last as f64).floor() as usize).min(last);
-    let hi_rank =
-        (((1.0 - params.outlier_quantile) * last as f64).ceil() as usize).clamp(lo_rank, last);
-    let edge = |b: usize| lo_b + b as f64 / scale.max(f64::MIN_POSITIVE);
-    let (q_lo, q_hi) = if scale > 0.0 {
-        (edge(quantile_bin(lo_rank)), edge(quantile_bin(hi_rank) + 1))
-    } else {
-        (0.0, 0.0)
-    };
-    let width = q_hi - q_lo;
-    let (f_lo, f_hi) = (
-        q_lo - params.outlier_margin * width,
-        q_hi + params.outlier_margin * width,
-    );
+    }
+    BINS - 1
+}
+
+/// The extreme projections of the statistics pixels within the fences `f_lo..=f_hi`
+/// (both 0 when none is), and the number outside.
+fn inlier_range(
+    px: &BoxPixels<'_>,
+    sample: &[bool],
+    proj: &Projection,
+    f_lo: f64,
+    f_hi: f64,
+) -> (f64, f64, usize) {
     let (mut p_lo, mut p_hi, mut outliers) = (f64::INFINITY, f64::NEG_INFINITY, 0usize);
-    for (lo, hi, out) in par::map_blocks(h, band, threads, |rows| {
+    for (lo, hi, out) in par::map_blocks(px.h, px.exact_band(), px.threads, |rows| {
         let (mut lo, mut hi, mut out) = (f64::INFINITY, f64::NEG_INFINITY, 0usize);
-        let at = rows.start * w..rows.end * w;
-        for (c, _) in rgb[at.clone()].iter().zip(&sample[at]).filter(|(_, s)| **s) {
-            let p = project(c);
+        for c in px.selected(sample, rows) {
+            let p = proj.at(c);
             if p < f_lo || p > f_hi {
                 out += 1;
             } else {
@@ -390,8 +577,17 @@ fn extract_with_threads(
     if p_lo > p_hi {
         (p_lo, p_hi) = (0.0, 0.0);
     }
-    // Keep the end colours inside the RGB cube: clip the parameter range to where the
-    // line mean + p axis stays in [0, 1]^3 (the mean is inside, so the range holds 0).
+    (p_lo, p_hi, outliers)
+}
+
+/// Keeps the end colours inside the RGB cube: clips the parameter range to where the line
+/// `mean + p axis` stays in `[0, 1]^3` (the mean is inside, so the range holds 0).
+fn clip_to_cube(
+    mut p_lo: f64,
+    mut p_hi: f64,
+    mean: &Vector3<f64>,
+    axis: &Vector3<f64>,
+) -> (f64, f64) {
     for k in 0..3 {
         if axis[k].abs() > 1e-12 {
             let (a, b) = ((0.0 - mean[k]) / axis[k], (1.0 - mean[k]) / axis[k]);
@@ -403,48 +599,106 @@ fn extract_with_threads(
         p_lo = 0.0;
         p_hi = 0.0;
     }
-    let e_lo = to_color(mean + axis * p_lo);
-    let e_hi = to_color(mean + axis * p_hi);
-    let end_delta_e = delta_e2000(e_lo, e_hi);
-    let mean_color = to_color(mean);
+    (p_lo, p_hi)
+}
 
-    // The tone grid: the box plus 2 nodes on every side.
-    let gw = w + 4;
-    let gh = h + 4;
-    let flat = end_delta_e < params.flat_delta_e || p_hi <= p_lo;
-    // t = (p - p_lo) / (p_hi - p_lo): exactly 0 at the pixels that define p_lo.
-    let inv = 1.0 / (p_hi - p_lo);
-    let (c1, c2, foreground_share, flip) = if flat {
-        (mean_color, None, 0.0, false)
+/// How a pixel's tone `t` follows from its projection `p`.
+#[derive(Debug, Clone, Copy)]
+enum ToneRule {
+    /// A flat region: `t = 0`.
+    Flat,
+    /// `t = (p - p_lo) / (p_hi - p_lo)`, exactly 0 at the pixels that define `p_lo`;
+    /// `inv` is `1 / (p_hi - p_lo)`.
+    FromLo { p_lo: f64, inv: f64 },
+    /// `t = (p_hi - p) / (p_hi - p_lo)`, when the far end is the background.
+    FromHi { p_hi: f64, inv: f64 },
+}
+
+impl ToneRule {
+    /// `t` of the pixel of colour `c`, clamped to `[0, 1]`.
+    fn t(&self, proj: &Projection, c: &[u8; 3]) -> f64 {
+        match *self {
+            ToneRule::Flat => 0.0,
+            ToneRule::FromLo { p_lo, inv } => ((proj.at(c) - p_lo) * inv).clamp(0.0, 1.0),
+            ToneRule::FromHi { p_hi, inv } => ((p_hi - proj.at(c)) * inv).clamp(0.0, 1.0),
+        }
+    }
+}
+
+/// Steps 5 and 6's outcome: the background, the foreground (none for a flat region),
+/// the mean `t` over the region and its rule.
+struct Layers {
+    s1: Color,
+    s2: Option<Color>,
+    foreground_share: f64,
+    rule: ToneRule,
+}
+
+impl Layers {
+    /// Step 5: a flat region is one colour, its mean, with `t = 0`.
+    fn flat(mean: Color) -> Layers {
+        Layers {
+            s1: mean,
+            s2: None,
+            foreground_share: 0.0,
+            rule: ToneRule::Flat,
+        }
+    }
+}
+
+/// Step 6: the end whose colour dominates the region's `pixels` pixels (those `inside`
+/// holds; mean `t <= 0.5`) is the background `s1`, the other the foreground `s2`.
+fn two_layers(
+    px: &BoxPixels<'_>,
+    inside: &[bool],
+    pixels: usize,
+    proj: &Projection,
+    ends: &Ends,
+) -> Layers {
+    let inv = 1.0 / (ends.p_hi - ends.p_lo);
+    let rising = ToneRule::FromLo {
+        p_lo: ends.p_lo,
+        inv,
+    };
+    let parts = par::map_blocks(px.h, BLOCK_ROWS, px.threads, |rows| {
+        px.selected(inside, rows)
+            .map(|c| rising.t(proj, c))
+            .sum::<f64>()
+    });
+    let share = parts.iter().sum::<f64>() / pixels as f64;
+    if share > 0.5 {
+        // The far end dominates: it becomes the background s1 and t flips, computed
+        // from that end so that its pixels get exactly 0.
+        Layers {
+            s1: ends.hi,
+            s2: Some(ends.lo),
+            foreground_share: 1.0 - share,
+            rule: ToneRule::FromHi {
+                p_hi: ends.p_hi,
+                inv,
+            },
+        }
     } else {
-        let inside = mask.inside();
-        let parts = par::map_blocks(h, BLOCK_ROWS, threads, |rows| {
-            let at = rows.start * w..rows.end * w;
-            rgb[at.clone()]
-                .iter()
-                .zip(&inside[at])
-                .filter(|(_, s)| **s)
-                .map(|(c, _)| ((project(c) - p_lo) * inv).clamp(0.0, 1.0))
-                .sum::<f64>()
-        });
-        let share = parts.iter().sum::<f64>() / pixels as f64;
-        if share > 0.5 {
-            // The far end dominates: it becomes the background s1 and t flips, computed
-            // from that end so that its pixels get exactly 0.
-            (e_hi, Some(e_lo), 1.0 - share, true)
-        } else {
-            (e_lo, Some(e_hi), share, false)
+        Layers {
+            s1: ends.lo,
+            s2: Some(ends.hi),
+            foreground_share: share,
+            rule: rising,
         }
-    };
-    let tone_of = |c: &[u8; 3]| {
-        if flat {
-            0.0
-        } else if flip {
-            ((p_hi - project(c)) * inv).clamp(0.0, 1.0)
-        } else {
-            ((project(c) - p_lo) * inv).clamp(0.0, 1.0)
-        }
-    };
+    }
+}
+
+/// The tone grid of `mask` (see [`RegionTone::tone`]): the box plus 2 nodes on every
+/// side, node `(i, j)` at the centre of box pixel `(i - 2, j - 2)`, the mask's nodes
+/// holding `tone(k)` of box pixel `k` (row-major) and the ring around them the mean of
+/// their neighbours ([`tone_row`]).
+pub(crate) fn tone_grid(
+    mask: &PixelMask,
+    threads: usize,
+    tone: impl Fn(usize) -> f64 + Sync,
+) -> ScalarGrid {
+    let (w, h) = (mask.width() as usize, mask.height() as usize);
+    let (gw, gh) = (w + 4, h + 4);
     // Every node is written here, so the grid starts as zeros (untouched pages, filled by
     // the threads that write them).
     let mut values = vec![0.0f64; gw * gh];
@@ -455,9 +709,7 @@ fn extract_with_threads(
     }
     par::map_blocks_mut(&mut values, gw, gh, BLOCK_ROWS, threads, |rows, g| {
         for (gy, g) in rows.zip(g.chunks_exact_mut(gw)) {
-            tone_row(g, gy, &pad, gw, |gx, gy| {
-                tone_of(&rgb[(gy - 2) * w + gx - 2])
-            });
+            tone_row(g, gy, &pad, gw, |gx, gy| tone((gy - 2) * w + gx - 2));
         }
     });
     let spec = GridSpec {
@@ -466,21 +718,7 @@ fn extract_with_threads(
         nx: gw,
         ny: gh,
     };
-    Ok(RegionTone {
-        s1: c1,
-        s2: c2,
-        tone: ScalarGrid { spec, values },
-        stats: ToneStats {
-            pixels,
-            sample_pixels,
-            outliers,
-            explained_variance,
-            axis: [axis[0], axis[1], axis[2]],
-            mean: mean_color,
-            end_delta_e,
-            foreground_share,
-        },
-    })
+    ScalarGrid { spec, values }
 }
 
 /// The 8-bit colours of the mask's box, row by row, denoised by the bilateral filter when

@@ -22,11 +22,11 @@
 use crate::color::{Color, srgb_to_linear_lut};
 use crate::error::Error;
 use crate::mask::PixelMask;
-use crate::par::{self, BLOCK_ROWS};
-use crate::pca::{ToneParams, region_rgb, tone_row};
+use crate::par;
+use crate::pca::{ToneParams, region_rgb, statistics_pixels, tone_grid};
 use crate::threads::Catalogue;
 use crate::threads::ThreadColor;
-use embroider_core::{GridSpec, Region, ScalarGrid, pt, require_range};
+use embroider_core::{Region, ScalarGrid, require_range};
 use image::RgbImage;
 
 /// Parameters of the look-based thread choice.
@@ -314,13 +314,7 @@ impl RegionLook {
             .iter()
             .map(|c| c.map(|v| lut[usize::from(v)] as f32))
             .collect();
-        let pixels = mask.count();
-        let eroded = mask.eroded(tone.border_px);
-        let stats = if tone.border_px > 0 && 4 * eroded.count() >= pixels {
-            eroded
-        } else {
-            mask.clone()
-        };
+        let (stats, _) = statistics_pixels(&mask, mask.count(), tone.border_px);
         // The tone, too, comes from the blurred colours: thread lines 0.4 to 4 mm apart
         // cannot sew finer detail, and following it only adds sinks and connectors
         // (measured in docs/color.md).
@@ -669,8 +663,6 @@ impl RegionLook {
     /// 2 nodes on every side, a ring of neighbour means, NaN beyond). The mean `t` is
     /// [`Prediction::foreground_share`].
     pub fn tone(&self, bg: Color, fg: Color) -> ScalarGrid {
-        let (w, h) = (self.mask.width() as usize, self.mask.height() as usize);
-        let (gw, gh) = (w + 4, h + 4);
         let b = bg.linear;
         let d = [
             fg.linear[0] - b[0],
@@ -679,29 +671,8 @@ impl RegionLook {
         ];
         let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
         let tone_of = |c: &[f32; 3]| coverage(&c.map(f64::from), &b, &d, dd);
-        let mut pad = vec![false; gw * gh];
-        for (y, row) in self.mask.inside().chunks_exact(w).enumerate() {
-            pad[(y + 2) * gw + 2..(y + 2) * gw + 2 + w].copy_from_slice(row);
-        }
-        let mut values = vec![0.0f64; gw * gh];
-        let threads = par::threads_for(w * h);
-        par::map_blocks_mut(&mut values, gw, gh, BLOCK_ROWS, threads, |rows, g| {
-            for (gy, g) in rows.zip(g.chunks_exact_mut(gw)) {
-                tone_row(g, gy, &pad, gw, |gx, gy| {
-                    tone_of(&self.colors[(gy - 2) * w + gx - 2])
-                });
-            }
-        });
-        let spec = GridSpec {
-            origin: pt(
-                f64::from(self.mask.x0()) - 1.5,
-                f64::from(self.mask.y0()) - 1.5,
-            ),
-            spacing: 1.0,
-            nx: gw,
-            ny: gh,
-        };
-        ScalarGrid { spec, values }
+        let threads = par::threads_for(self.mask.width() as usize * self.mask.height() as usize);
+        tone_grid(&self.mask, threads, |k| tone_of(&self.colors[k]))
     }
 }
 
@@ -913,6 +884,7 @@ pub(crate) fn ciede2000(p: &[f64; 3], q: &[f64; 3]) -> f64 {
 mod tests {
     use super::*;
     use crate::color::delta_e2000;
+    use embroider_core::pt;
     use image::Rgb;
 
     fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Region {

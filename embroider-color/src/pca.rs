@@ -289,7 +289,7 @@ impl BoxPixels<'_> {
 /// Step 1's statistics pixels: the mask eroded away from the outline unless that leaves
 /// fewer than a quarter of its `pixels`, and their number. The mask holds at least one
 /// pixel (`PixelMask::rasterize` guarantees it), so neither is empty.
-fn statistics_pixels(
+pub(crate) fn statistics_pixels(
     mask: &PixelMask,
     pixels: usize,
     border_px: u32,
@@ -755,13 +755,7 @@ pub(crate) fn region_rgb(
 /// 8-neighbours in the mask (so bilinear lookups reach the outline), every other node NaN.
 /// The neighbours are summed in a fixed order, so every node is a function of the input
 /// alone.
-pub(crate) fn tone_row(
-    g: &mut [f64],
-    gy: usize,
-    pad: &[bool],
-    gw: usize,
-    tone: impl Fn(usize, usize) -> f64,
-) {
+fn tone_row(g: &mut [f64], gy: usize, pad: &[bool], gw: usize, tone: impl Fn(usize, usize) -> f64) {
     let gh = pad.len() / gw;
     // The outermost rows and columns have no mask neighbour (the margin is 2 nodes wide).
     if gy == 0 || gy + 1 >= gh {

@@ -156,6 +156,52 @@ pub fn assign_threads(
     params: &BudgetParams,
 ) -> Result<ThreadAssignment, Error> {
     params.validate()?;
+    validate_regions(regions, params.max_threads)?;
+    let catalogue = match source {
+        ThreadSource::Catalogue(c) => c.clone(),
+        ThreadSource::Exact => exact_catalogue(regions),
+    };
+    if regions.is_empty() {
+        return Ok(empty_assignment(catalogue));
+    }
+    let matcher = Matcher::new(&catalogue)?;
+    let weights = || regions.iter().map(|g| g.weight);
+
+    // 1. Unconstrained optimum per region.
+    let own = own_optima(regions, &matcher, &params.matching)?;
+    let unconstrained = weighted_total(&own, weights());
+    let used = distinct_threads(&own);
+    if used.len() <= params.max_threads {
+        return Ok(finish(catalogue, &own, &own, unconstrained, unconstrained));
+    }
+
+    // 2. Candidate pool and per-region cost tables over it.
+    let full = delta_e_tables(regions, &matcher);
+    let pool = candidate_pool(&used, &full, params.candidates);
+    let problem = Problem::new(
+        regions,
+        &matcher,
+        &full,
+        &pool,
+        params.matching.contrast_weight,
+    );
+
+    // 3 and 4. Greedy drop from U (as pool positions), then swaps.
+    let (chosen, current) = search_pool(&problem, &used, &pool, params);
+    Ok(finish(catalogue, &chosen, &own, current, unconstrained))
+}
+
+/// One region's threads as catalogue indices, background then foreground (`None` for one
+/// thread), and its unweighted loss.
+type Pick = (usize, Option<usize>, f64);
+
+/// A region's CIEDE2000 from `s1`, and from `s2` for a two-colour region, to every thread
+/// (catalogue indices) or, in [`Problem`], to every pool position.
+type DeltaTable = (Vec<f64>, Option<Vec<f64>>);
+
+/// Rejects non-finite colours and non-positive weights (in region order), then a budget
+/// of fewer than 2 threads when a region has two colours.
+fn validate_regions(regions: &[RegionColors], max_threads: usize) -> Result<(), Error> {
     for (r, reg) in regions.iter().enumerate() {
         if !reg.s1.is_finite() {
             return Err(Error::NonFiniteColor {
@@ -172,31 +218,35 @@ pub fn assign_threads(
         require_positive("weight", reg.weight)?;
     }
     if let Some(r) = regions.iter().position(|g| g.s2.is_some())
-        && params.max_threads < 2
+        && max_threads < 2
     {
         return Err(Error::BudgetTooSmall {
-            max_threads: params.max_threads,
+            max_threads,
             region: r,
         });
     }
-    let catalogue = match source {
-        ThreadSource::Catalogue(c) => c.clone(),
-        ThreadSource::Exact => exact_catalogue(regions),
-    };
-    if regions.is_empty() {
-        return Ok(ThreadAssignment {
-            catalogue,
-            regions: Vec::new(),
-            threads: Vec::new(),
-            energy: 0.0,
-            unconstrained_energy: 0.0,
-        });
-    }
-    let matcher = Matcher::new(&catalogue)?;
-    let w = params.matching.contrast_weight;
+    Ok(())
+}
 
-    // 1. Unconstrained optimum per region.
-    let mut own: Vec<(usize, Option<usize>, f64)> = Vec::with_capacity(regions.len());
+/// The assignment of a design without regions.
+fn empty_assignment(catalogue: Catalogue) -> ThreadAssignment {
+    ThreadAssignment {
+        catalogue,
+        regions: Vec::new(),
+        threads: Vec::new(),
+        energy: 0.0,
+        unconstrained_energy: 0.0,
+    }
+}
+
+/// Step 1: every region's unconstrained optimum, the exact search of [`Matcher`]; errors
+/// name the region.
+fn own_optima(
+    regions: &[RegionColors],
+    matcher: &Matcher,
+    matching: &MatchParams,
+) -> Result<Vec<Pick>, Error> {
+    let mut own: Vec<Pick> = Vec::with_capacity(regions.len());
     for (r, reg) in regions.iter().enumerate() {
         own.push(match reg.s2 {
             None => {
@@ -205,7 +255,7 @@ pub fn assign_threads(
             }
             Some(s2) => {
                 let m = matcher
-                    .best_pair(reg.s1, s2, &params.matching)
+                    .best_pair(reg.s1, s2, matching)
                     .map_err(|e| match e {
                         Error::NonFiniteColor { which, .. } => {
                             Error::NonFiniteColor { region: r, which }
@@ -216,23 +266,12 @@ pub fn assign_threads(
             }
         });
     }
-    let unconstrained: f64 = own.iter().zip(regions).map(|(o, g)| g.weight * o.2).sum();
-    let mut used: Vec<usize> = Vec::new();
-    for o in &own {
-        for t in std::iter::once(o.0).chain(o.1) {
-            if !used.contains(&t) {
-                used.push(t);
-            }
-        }
-    }
-    if used.len() <= params.max_threads {
-        return Ok(finish(catalogue, &own, &own, unconstrained, unconstrained));
-    }
+    Ok(own)
+}
 
-    // 2. Candidate pool and per-region cost tables over it.
-    let mut pool: Vec<usize> = used.clone();
-    let mut tables: Vec<(Vec<f64>, Option<Vec<f64>>)> = Vec::with_capacity(regions.len());
-    let full: Vec<(Vec<f64>, Option<Vec<f64>>)> = regions
+/// Every region's [`DeltaTable`] over the whole catalogue.
+fn delta_e_tables(regions: &[RegionColors], matcher: &Matcher) -> Vec<DeltaTable> {
+    regions
         .iter()
         .map(|g| {
             (
@@ -240,51 +279,62 @@ pub fn assign_threads(
                 g.s2.map(|c| matcher.delta_e_to(c)),
             )
         })
-        .collect();
-    for (a, b) in &full {
+        .collect()
+}
+
+/// Step 2's pool, sorted: the threads `used` by the regions' own optima and, per region
+/// colour, the `candidates` threads nearest to it (ties: the smaller index).
+fn candidate_pool(used: &[usize], full: &[DeltaTable], candidates: usize) -> Vec<usize> {
+    let mut pool: Vec<usize> = used.to_vec();
+    for (a, b) in full {
         for d in std::iter::once(a).chain(b.as_ref()) {
             let mut order: Vec<usize> = (0..d.len()).collect();
             order.sort_by(|&x, &y| d[x].total_cmp(&d[y]).then(x.cmp(&y)));
-            pool.extend(order.into_iter().take(params.candidates));
+            pool.extend(order.into_iter().take(candidates));
         }
     }
     pool.sort_unstable();
     pool.dedup();
-    for (a, b) in &full {
-        tables.push((
-            pool.iter().map(|&t| a[t]).collect(),
-            b.as_ref().map(|b| pool.iter().map(|&t| b[t]).collect()),
-        ));
-    }
-    let lum: Vec<f64> = pool.iter().map(|&t| matcher.luminance()[t]).collect();
-    let cs: Vec<f64> = regions
-        .iter()
-        .map(|g| {
-            g.s2.map_or(1.0, |s2| {
-                contrast_from_luminance(g.s1.luminance(), s2.luminance())
-            })
-        })
-        .collect();
-    let problem = Problem {
-        tables: &tables,
-        lum: &lum,
-        cs: &cs,
-        weights: regions.iter().map(|g| g.weight).collect(),
-        w,
-    };
+    pool
+}
 
-    // 3 and 4. Greedy drop from U (as pool positions), then swaps.
+/// Steps 3 and 4 on `pool` (sorted catalogue indices), from the threads `used` by the
+/// regions' own optima: every region's pick as catalogue indices, and the weighted total.
+fn search_pool(
+    problem: &impl Costs,
+    used: &[usize],
+    pool: &[usize],
+    params: &BudgetParams,
+) -> (Vec<Pick>, f64) {
     let set: Vec<usize> = used
         .iter()
         .map(|t| pool.binary_search(t).unwrap_or(0))
         .collect();
-    let (costs, current) = local_search(&problem, set, pool.len(), params);
-
-    let chosen: Vec<(usize, Option<usize>, f64)> = costs
+    let (costs, current) = local_search(problem, set, pool.len(), params);
+    let chosen = costs
         .iter()
         .map(|c| (pool[c.bg], c.fg.map(|f| pool[f]), c.energy))
         .collect();
-    Ok(finish(catalogue, &chosen, &own, current, unconstrained))
+    (chosen, current)
+}
+
+/// The sum of the picks' losses, each times its region's weight, in region order.
+fn weighted_total(picks: &[Pick], weights: impl IntoIterator<Item = f64>) -> f64 {
+    picks.iter().zip(weights).map(|(o, w)| w * o.2).sum()
+}
+
+/// The distinct threads of `picks`, in order of first use (region order, background
+/// first).
+fn distinct_threads(picks: &[Pick]) -> Vec<usize> {
+    let mut used: Vec<usize> = Vec::new();
+    for o in picks {
+        for t in std::iter::once(o.0).chain(o.1) {
+            if !used.contains(&t) {
+                used.push(t);
+            }
+        }
+    }
+    used
 }
 
 /// What the budget search needs of a cost model: per region, the best choice within a set
@@ -310,10 +360,17 @@ fn local_search(
 ) -> (Vec<Choice>, f64) {
     set.sort_unstable();
     set.dedup();
+    let costs = greedy_drop(problem, &mut set, params.max_threads);
+    swap_search(problem, &mut set, costs, pool_len, params.max_rounds)
+}
+
+/// Step 3, greedy drop: removes from `set` the position whose removal raises the total
+/// least (ties: the first), until at most `max_threads` remain. Returns every region's
+/// best choice within the final set.
+fn greedy_drop(problem: &impl Costs, set: &mut Vec<usize>, max_threads: usize) -> Vec<Choice> {
     let regions = problem.regions();
-    // 3. Greedy drop.
-    let mut costs: Vec<Choice> = (0..regions).map(|r| problem.best(r, &set)).collect();
-    while set.len() > params.max_threads {
+    let mut costs: Vec<Choice> = (0..regions).map(|r| problem.best(r, set)).collect();
+    while set.len() > max_threads {
         let mut best: Option<(f64, usize, Vec<Choice>)> = None;
         for (k, &drop) in set.iter().enumerate() {
             let rest: Vec<usize> = set.iter().copied().filter(|&s| s != drop).collect();
@@ -333,16 +390,21 @@ fn local_search(
         set.remove(k);
         costs = new;
     }
+    costs
+}
 
-    // 4. Swap local search.
-    let total = |c: &[Choice]| {
-        c.iter()
-            .enumerate()
-            .map(|(r, c)| problem.weight(r) * c.energy)
-            .sum::<f64>()
-    };
-    let mut current = total(&costs);
-    for _ in 0..params.max_rounds {
+/// Step 4, swap local search: applies the best swap of a position of `set` with a pool
+/// position outside it while one improves the total (by more than a relative 1e-12),
+/// for at most `max_rounds` rounds. Returns every region's choice and the total.
+fn swap_search(
+    problem: &impl Costs,
+    set: &mut Vec<usize>,
+    mut costs: Vec<Choice>,
+    pool_len: usize,
+    max_rounds: usize,
+) -> (Vec<Choice>, f64) {
+    let mut current = total_cost(problem, &costs);
+    for _ in 0..max_rounds {
         let mut best: Option<(f64, usize, usize, Vec<Choice>)> = None;
         for k in 0..set.len() {
             let out = set[k];
@@ -352,8 +414,7 @@ fn local_search(
                     continue;
                 }
                 let mut trial = rest.clone();
-                let pos = trial.binary_search(&inn).unwrap_or_else(|p| p);
-                trial.insert(pos, inn);
+                insert_sorted(&mut trial, inn);
                 let mut new = costs.clone();
                 for (r, c) in new.iter_mut().enumerate() {
                     *c = if c.uses(out) {
@@ -362,7 +423,7 @@ fn local_search(
                         problem.improve_with(r, *c, inn, &rest)
                     };
                 }
-                let t = total(&new);
+                let t = total_cost(problem, &new);
                 if t < current - 1e-12 * (1.0 + current.abs())
                     && best.as_ref().is_none_or(|b| t < b.0)
                 {
@@ -372,12 +433,26 @@ fn local_search(
         }
         let Some((t, k, inn, new)) = best else { break };
         set.remove(k);
-        let pos = set.binary_search(&inn).unwrap_or_else(|p| p);
-        set.insert(pos, inn);
+        insert_sorted(set, inn);
         costs = new;
         current = t;
     }
     (costs, current)
+}
+
+/// The weighted total of every region's choice, in region order.
+fn total_cost(problem: &impl Costs, costs: &[Choice]) -> f64 {
+    costs
+        .iter()
+        .enumerate()
+        .map(|(r, c)| problem.weight(r) * c.energy)
+        .sum::<f64>()
+}
+
+/// Inserts `x` into the sorted `v`, keeping it sorted.
+fn insert_sorted(v: &mut Vec<usize>, x: usize) {
+    let pos = v.binary_search(&x).unwrap_or_else(|p| p);
+    v.insert(pos, x);
 }
 
 /// One region's choice within a set, as pool positions.
@@ -394,15 +469,18 @@ impl Choice {
     }
 }
 
-struct Problem<'a> {
-    tables: &'a [(Vec<f64>, Option<Vec<f64>>)],
-    lum: &'a [f64],
-    cs: &'a [f64],
+/// The pair costs of [`assign_threads`] on pool positions: the regions' [`DeltaTable`]s
+/// over the pool, the pool threads' luminances, the regions' own contrasts `C(s1, s2)`
+/// (1 for a flat region), their weights and the contrast weight `w`.
+struct Problem {
+    tables: Vec<DeltaTable>,
+    lum: Vec<f64>,
+    cs: Vec<f64>,
     weights: Vec<f64>,
     w: f64,
 }
 
-impl Costs for Problem<'_> {
+impl Costs for Problem {
     fn weight(&self, r: usize) -> f64 {
         self.weights[r]
     }
@@ -420,7 +498,43 @@ impl Costs for Problem<'_> {
     }
 }
 
-impl Problem<'_> {
+impl Problem {
+    /// Step 2's cost tables of `regions` over `pool`, from their tables `full` over the
+    /// whole catalogue.
+    fn new(
+        regions: &[RegionColors],
+        matcher: &Matcher,
+        full: &[DeltaTable],
+        pool: &[usize],
+        w: f64,
+    ) -> Problem {
+        let tables = full
+            .iter()
+            .map(|(a, b)| {
+                (
+                    pool.iter().map(|&t| a[t]).collect(),
+                    b.as_ref().map(|b| pool.iter().map(|&t| b[t]).collect()),
+                )
+            })
+            .collect();
+        let lum = pool.iter().map(|&t| matcher.luminance()[t]).collect();
+        let cs = regions
+            .iter()
+            .map(|g| {
+                g.s2.map_or(1.0, |s2| {
+                    contrast_from_luminance(g.s1.luminance(), s2.luminance())
+                })
+            })
+            .collect();
+        Problem {
+            tables,
+            lum,
+            cs,
+            weights: regions.iter().map(|g| g.weight).collect(),
+            w,
+        }
+    }
+
     fn pair(&self, r: usize, i: usize, j: usize) -> f64 {
         let (a, b) = &self.tables[r];
         let b = b.as_ref().map_or(0.0, |b| b[j]);
@@ -519,23 +633,7 @@ pub fn choose_threads(
     params.validate()?;
     let catalogue = match source {
         ThreadSource::Catalogue(c) => c.clone(),
-        ThreadSource::Exact => {
-            let mut colors: Vec<RegionColors> = Vec::with_capacity(2 * looks.len());
-            for l in looks {
-                let (b, f) = l.exact_pair();
-                colors.push(RegionColors {
-                    s1: b,
-                    s2: Some(f),
-                    weight: 1.0,
-                });
-                colors.push(RegionColors {
-                    s1: l.mean_color(),
-                    s2: None,
-                    weight: 1.0,
-                });
-            }
-            exact_catalogue(&colors)
-        }
+        ThreadSource::Exact => exact_look_catalogue(looks),
     };
     if catalogue.is_empty() {
         return Err(Error::EmptyCatalogue {
@@ -543,82 +641,98 @@ pub fn choose_threads(
         });
     }
     if looks.is_empty() {
-        return Ok(ThreadAssignment {
-            catalogue,
-            regions: Vec::new(),
-            threads: Vec::new(),
-            energy: 0.0,
-            unconstrained_energy: 0.0,
-        });
+        return Ok(empty_assignment(catalogue));
     }
     let palette = PreparedPalette::new(&catalogue);
     let keep = params.candidates.max(1);
-    let threads = rayon::current_num_threads();
-    let menus: Vec<Menu> = crate::par::map_blocks(looks.len(), 1, threads.min(looks.len()), |r| {
-        looks[r.start].menu(&palette, keep)
-    });
+    let menus = region_menus(looks, &palette, keep);
     let weights: Vec<f64> = looks.iter().map(|l| l.pixels() as f64).collect();
-    let margin = |r: usize| looks[r].params().two_thread_margin;
 
     // 1. Each region's own optimum.
-    let own: Vec<(usize, Option<usize>, f64)> = menus
+    let own: Vec<Pick> = menus
         .iter()
-        .enumerate()
-        .map(|(r, m)| {
-            let single = m.singles.first().map(|o| (o.background, None, o.error));
-            let pair = m
-                .pairs
-                .first()
-                .map(|o| (o.background, o.foreground, o.error + margin(r)));
-            match (single, pair) {
-                (Some(s), Some(p)) if p.2 < s.2 => p,
-                (Some(s), _) => s,
-                (None, Some(p)) => p,
-                (None, None) => (0, None, f64::INFINITY),
-            }
-        })
+        .zip(looks)
+        .map(|(m, l)| menu_optimum(m, l.params().two_thread_margin))
         .collect();
-    let unconstrained: f64 = own.iter().zip(&weights).map(|(o, w)| w * o.2).sum();
-    let mut used: Vec<usize> = Vec::new();
-    for o in &own {
-        for t in std::iter::once(o.0).chain(o.1) {
-            if !used.contains(&t) {
-                used.push(t);
-            }
-        }
-    }
+    let unconstrained = weighted_total(&own, weights.iter().copied());
+    let used = distinct_threads(&own);
     let chosen = if used.len() <= params.max_threads {
         own.clone()
     } else {
         // 2. The pool: U and the threads of every region's best options.
-        let mut pool = used.clone();
-        for m in &menus {
-            for o in m.pairs.iter().chain(&m.singles).take(2 * keep) {
-                pool.push(o.background);
-                pool.extend(o.foreground);
-            }
-        }
-        pool.sort_unstable();
-        pool.dedup();
-        let problem = LookCosts {
-            looks,
-            palette: &palette,
-            pool: &pool,
-            weights: &weights,
-            memo: (0..looks.len()).map(|_| Default::default()).collect(),
-        };
-        let set: Vec<usize> = used
-            .iter()
-            .map(|t| pool.binary_search(t).unwrap_or(0))
-            .collect();
-        let (costs, _) = local_search(&problem, set, pool.len(), params);
-        costs
-            .iter()
-            .map(|c| (pool[c.bg], c.fg.map(|f| pool[f]), c.energy))
-            .collect()
+        let pool = menu_pool(&used, &menus, keep);
+        let problem = LookCosts::new(looks, &palette, &pool, &weights);
+        search_pool(&problem, &used, &pool, params).0
     };
-    // Orientation: the thread that covers more is the background.
-    let chosen: Vec<(usize, Option<usize>, f64)> = chosen
+    let chosen = orient(chosen, looks, &catalogue);
+    let energy = weighted_total(&chosen, weights.iter().copied());
+    Ok(finish(catalogue, &chosen, &own, energy, unconstrained))
+}
+
+/// The palette of [`choose_threads`] with [`ThreadSource::Exact`]: each region's
+/// [`RegionLook::exact_pair`] and mean colour.
+fn exact_look_catalogue(looks: &[RegionLook]) -> Catalogue {
+    let mut colors: Vec<RegionColors> = Vec::with_capacity(2 * looks.len());
+    for l in looks {
+        let (b, f) = l.exact_pair();
+        colors.push(RegionColors {
+            s1: b,
+            s2: Some(f),
+            weight: 1.0,
+        });
+        colors.push(RegionColors {
+            s1: l.mean_color(),
+            s2: None,
+            weight: 1.0,
+        });
+    }
+    exact_catalogue(&colors)
+}
+
+/// Every region's [`RegionLook::menu`] of its `keep` best pairs and singles, the regions
+/// in parallel.
+fn region_menus(looks: &[RegionLook], palette: &PreparedPalette, keep: usize) -> Vec<Menu> {
+    let threads = rayon::current_num_threads();
+    crate::par::map_blocks(looks.len(), 1, threads.min(looks.len()), |r| {
+        looks[r.start].menu(palette, keep)
+    })
+}
+
+/// Step 1 on a region's menu: its best single or, when cheaper with the two-thread
+/// `margin` added, its best pair.
+fn menu_optimum(m: &Menu, margin: f64) -> Pick {
+    let single = m.singles.first().map(|o| (o.background, None, o.error));
+    let pair = m
+        .pairs
+        .first()
+        .map(|o| (o.background, o.foreground, o.error + margin));
+    match (single, pair) {
+        (Some(s), Some(p)) if p.2 < s.2 => p,
+        (Some(s), _) => s,
+        (None, Some(p)) => p,
+        (None, None) => (0, None, f64::INFINITY),
+    }
+}
+
+/// Step 2's pool for [`choose_threads`], sorted: the threads `used` by the regions' own
+/// optima and those of every region's `2 keep` best options, pairs first.
+fn menu_pool(used: &[usize], menus: &[Menu], keep: usize) -> Vec<usize> {
+    let mut pool = used.to_vec();
+    for m in menus {
+        for o in m.pairs.iter().chain(&m.singles).take(2 * keep) {
+            pool.push(o.background);
+            pool.extend(o.foreground);
+        }
+    }
+    pool.sort_unstable();
+    pool.dedup();
+    pool
+}
+
+/// Orientation: of a pair, the thread that covers more is the background (foreground
+/// share <= 0.5, paper section 4.3).
+fn orient(chosen: Vec<Pick>, looks: &[RegionLook], catalogue: &Catalogue) -> Vec<Pick> {
+    chosen
         .into_iter()
         .zip(looks)
         .map(|((b, f, e), look)| match f {
@@ -635,9 +749,7 @@ pub fn choose_threads(
             }
             None => (b, None, e),
         })
-        .collect();
-    let energy = chosen.iter().zip(&weights).map(|(o, w)| w * o.2).sum();
-    Ok(finish(catalogue, &chosen, &own, energy, unconstrained))
+        .collect()
 }
 
 /// The look-based costs of [`choose_threads`] on pool positions, evaluated on demand and
@@ -650,7 +762,24 @@ struct LookCosts<'a> {
     memo: Vec<std::cell::RefCell<std::collections::HashMap<(usize, usize), f64>>>,
 }
 
-impl LookCosts<'_> {
+impl<'a> LookCosts<'a> {
+    /// The costs of `looks` over `pool` (catalogue indices into `palette`), nothing
+    /// evaluated yet.
+    fn new(
+        looks: &'a [RegionLook],
+        palette: &'a PreparedPalette,
+        pool: &'a [usize],
+        weights: &'a [f64],
+    ) -> LookCosts<'a> {
+        LookCosts {
+            looks,
+            palette,
+            pool,
+            weights,
+            memo: (0..looks.len()).map(|_| Default::default()).collect(),
+        }
+    }
+
     /// Cost of pool positions `i` and `j` (`j == i` for one thread) for region `r`.
     fn cost(&self, r: usize, i: usize, j: usize) -> f64 {
         let key = (i.min(j), i.max(j));
@@ -719,32 +848,29 @@ impl Costs for LookCosts<'_> {
     }
 }
 
+/// The assignment of the `chosen` picks (weighted total `energy`), next to the regions'
+/// `own` optima (weighted total `unconstrained`).
 fn finish(
     catalogue: Catalogue,
-    chosen: &[(usize, Option<usize>, f64)],
-    own: &[(usize, Option<usize>, f64)],
+    chosen: &[Pick],
+    own: &[Pick],
     energy: f64,
     unconstrained: f64,
 ) -> ThreadAssignment {
-    let mut threads = Vec::new();
-    let mut out = Vec::with_capacity(chosen.len());
-    for (c, o) in chosen.iter().zip(own) {
-        for t in std::iter::once(c.0).chain(c.1) {
-            if !threads.contains(&t) {
-                threads.push(t);
-            }
-        }
-        out.push(RegionThreads {
+    let regions = chosen
+        .iter()
+        .zip(own)
+        .map(|(c, o)| RegionThreads {
             background: c.0,
             foreground: c.1,
             energy: c.2,
             unconstrained_energy: o.2,
-        });
-    }
+        })
+        .collect();
     ThreadAssignment {
         catalogue,
-        regions: out,
-        threads,
+        regions,
+        threads: distinct_threads(chosen),
         energy,
         unconstrained_energy: unconstrained,
     }

@@ -406,20 +406,50 @@ impl RegionLook {
     /// partner of one thread, then of the other, until neither changes), and the
     /// finalists scored on the fine samples. Pairs are unordered.
     pub fn menu(&self, palette: &PreparedPalette, keep: usize) -> Menu {
-        let n = palette.len();
         let keep = keep.max(1);
-        if n == 0 {
+        if palette.is_empty() {
             return Menu {
                 pairs: Vec::new(),
                 singles: Vec::new(),
             };
         }
+        let (by_single, singles) = self.best_singles(palette, keep);
+        if palette.len() < 2 {
+            return Menu {
+                pairs: Vec::new(),
+                singles,
+            };
+        }
+        let scored = self.scored_shortlist(palette, &by_single);
+        let mut pairs: Vec<LookOption> = self
+            .finalists(palette, &scored)
+            .into_iter()
+            .filter(|(i, j)| i != j)
+            .map(|(i, j)| LookOption {
+                background: i,
+                foreground: Some(j),
+                error: self.fine.pair_error(&palette.lin[i], &palette.lin[j]),
+            })
+            .collect();
+        sort_options(&mut pairs);
+        pairs.truncate(keep);
+        Menu { pairs, singles }
+    }
+
+    /// Every thread of `palette` ranked by its error on the search samples (ties: the
+    /// smaller index), and the best `keep` singles on the fine samples (chosen among the
+    /// best `max(keep, 4)` of that ranking).
+    fn best_singles(
+        &self,
+        palette: &PreparedPalette,
+        keep: usize,
+    ) -> (Vec<usize>, Vec<LookOption>) {
         let singles: Vec<f64> = palette
             .lab
             .iter()
             .map(|l| self.search.single_error(l))
             .collect();
-        let mut by_single: Vec<usize> = (0..n).collect();
+        let mut by_single: Vec<usize> = (0..palette.len()).collect();
         by_single.sort_by(|&a, &b| singles[a].total_cmp(&singles[b]).then(a.cmp(&b)));
         let mut menu_singles: Vec<LookOption> = by_single
             .iter()
@@ -432,14 +462,17 @@ impl RegionLook {
             .collect();
         sort_options(&mut menu_singles);
         menu_singles.truncate(keep);
-        if n < 2 {
-            return Menu {
-                pairs: Vec::new(),
-                singles: menu_singles,
-            };
-        }
+        (by_single, menu_singles)
+    }
 
-        let short = self.shortlist(palette, &by_single);
+    /// Every pair of the [shortlist](Self::shortlist) with its error on the search samples,
+    /// as `(error, i, j)` with `i < j`, best first, without repeats.
+    fn scored_shortlist(
+        &self,
+        palette: &PreparedPalette,
+        by_single: &[usize],
+    ) -> Vec<(f64, usize, usize)> {
+        let short = self.shortlist(palette, by_single);
         let mut scored: Vec<(f64, usize, usize)> = Vec::new();
         for (a, &i) in short.iter().enumerate() {
             for &j in &short[a + 1..] {
@@ -449,17 +482,21 @@ impl RegionLook {
         }
         scored.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
         scored.dedup_by(|a, b| (a.1, a.2) == (b.1, b.2));
+        scored
+    }
 
-        // Alternating refinement over the whole palette from the best few pairs.
+    /// The pairs to score on the fine samples: the best 12 of `scored` and, by alternating
+    /// refinement over the whole palette, the best partner of one thread, then of the
+    /// other, from each of the best 3, until neither changes (4 rounds at most). Sorted,
+    /// without repeats.
+    fn finalists(
+        &self,
+        palette: &PreparedPalette,
+        scored: &[(f64, usize, usize)],
+    ) -> Vec<(usize, usize)> {
         let mut finalists: Vec<(usize, usize)> =
             scored.iter().take(12).map(|s| (s.1, s.2)).collect();
-        for &(i0, j0) in scored
-            .iter()
-            .take(3)
-            .map(|s| (s.1, s.2))
-            .collect::<Vec<_>>()
-            .iter()
-        {
+        for &(_, i0, j0) in scored.iter().take(3) {
             let (mut i, mut j) = (i0, j0);
             for _ in 0..4 {
                 let j2 = self.best_partner(palette, i, j);
@@ -473,21 +510,7 @@ impl RegionLook {
         }
         finalists.sort_unstable();
         finalists.dedup();
-        let mut pairs: Vec<LookOption> = finalists
-            .into_iter()
-            .filter(|(i, j)| i != j)
-            .map(|(i, j)| LookOption {
-                background: i,
-                foreground: Some(j),
-                error: self.fine.pair_error(&palette.lin[i], &palette.lin[j]),
-            })
-            .collect();
-        sort_options(&mut pairs);
-        pairs.truncate(keep);
-        Menu {
-            pairs,
-            singles: menu_singles,
-        }
+        finalists
     }
 
     /// The thread of `palette` (other than `fixed`) that pairs best with `fixed` on the

@@ -205,48 +205,19 @@ impl Kernel<'_> {
                     );
                     next_mid += 1;
                 }
-                let row_at = |yy: usize| {
-                    if yy < r || yy >= h + r {
-                        &zero
-                    } else {
-                        &mid[yy % (2 * r + 1)]
-                    }
-                };
-                let a = row_at(next_vr).colours(0, w);
+                let a = self.padded(&mid, &zero, next_vr).colours(0, w);
                 for (d, dst) in vr[next_vr % (r + 1)].iter_mut().enumerate() {
-                    self.range_row(a, row_at(next_vr + d + 1).colours(0, w), dst);
+                    let b = self.padded(&mid, &zero, next_vr + d + 1).colours(0, w);
+                    self.range_row(a, b, dst);
                 }
                 next_vr += 1;
             }
-            let row_at = |yy: usize| {
-                if yy < r || yy >= h + r {
-                    &zero
-                } else {
-                    &mid[yy % (2 * r + 1)]
-                }
-            };
-            let taps: Vec<Tap<'_>> = (self.spatial.iter().enumerate())
-                .map(|(o, &s)| {
-                    let row = row_at(y + o - r);
-                    let rw = match o.cmp(&r) {
-                        Ordering::Less => Some(&vr[(y - (r - o)) % (r + 1)][r - o - 1][..]),
-                        Ordering::Equal => None,
-                        Ordering::Greater => Some(&vr[y % (r + 1)][o - r - 1][..]),
-                    };
-                    (row.colours(0, w), &row.m[..], rw, s)
-                })
-                .collect();
-            let centre = row_at(y);
+            let taps = self.vertical_taps(y, &mid, &zero, &vr);
+            let centre = self.padded(&mid, &zero, y);
             let by = y - r;
             let row_out = &mut out[(by - y0) * w..(by - y0 + 1) * w];
             // Pixels outside the mask keep their colour.
-            let o = 3 * ((by + self.y0) * self.iw + self.x0);
-            for (d, p) in row_out
-                .iter_mut()
-                .zip(self.raw[o..o + 3 * w].chunks_exact(3))
-            {
-                *d = [p[0], p[1], p[2]];
-            }
+            self.copy_unfiltered(by, row_out);
             let inside = &self.inside[by * w..(by + 1) * w];
             self.row(
                 self.span(by),
@@ -255,6 +226,53 @@ impl Kernel<'_> {
                 &mut acc,
                 Dst::Bytes(row_out, inside),
             );
+        }
+    }
+
+    /// Padded row `yy` of the horizontally filtered rows: slot `yy % (2r + 1)` of `mid`,
+    /// or the zero row for the padding above and below the box.
+    fn padded<'m>(&self, mid: &'m [Row], zero: &'m Row, yy: usize) -> &'m Row {
+        let (h, r) = (self.h, self.r);
+        if yy < r || yy >= h + r {
+            zero
+        } else {
+            &mid[yy % (2 * r + 1)]
+        }
+    }
+
+    /// The taps of the vertical pass for padded row `y`: the rows `y - r ..= y + r` of
+    /// the ring `mid` and their range weights against row `y` from `vr` (see
+    /// [`Kernel::band`]).
+    fn vertical_taps<'m>(
+        &self,
+        y: usize,
+        mid: &'m [Row],
+        zero: &'m Row,
+        vr: &'m [Vec<Vec<f32>>],
+    ) -> Vec<Tap<'m>> {
+        let r = self.r;
+        (self.spatial.iter().enumerate())
+            .map(|(o, &s)| {
+                let row = self.padded(mid, zero, y + o - r);
+                let rw = match o.cmp(&r) {
+                    Ordering::Less => Some(&vr[(y - (r - o)) % (r + 1)][r - o - 1][..]),
+                    Ordering::Equal => None,
+                    Ordering::Greater => Some(&vr[y % (r + 1)][o - r - 1][..]),
+                };
+                (row.colours(0, self.w), &row.m[..], rw, s)
+            })
+            .collect()
+    }
+
+    /// Box row `by` of the image, unfiltered, into `row_out`.
+    fn copy_unfiltered(&self, by: usize, row_out: &mut [[u8; 3]]) {
+        let w = self.w;
+        let o = 3 * ((by + self.y0) * self.iw + self.x0);
+        for (d, p) in row_out
+            .iter_mut()
+            .zip(self.raw[o..o + 3 * w].chunks_exact(3))
+        {
+            *d = [p[0], p[1], p[2]];
         }
     }
 
@@ -400,50 +418,72 @@ impl Kernel<'_> {
         // the smallest normal float, where 1 / ws would overflow: their output must stay
         // finite, as it meets weight 0 in the next pass, and 0 x inf is NaN. Only pixels
         // outside the mask can have such weights (a mask pixel's own tap weighs 1).
-        let (c0, c1, c2) = (&c[0][lo..lo + n], &c[1][lo..lo + n], &c[2][lo..lo + n]);
+        let c = [&c[0][lo..lo + n], &c[1][lo..lo + n], &c[2][lo..lo + n]];
+        let a = [&a0[..], &a1[..], &a2[..]];
         match dst {
-            Dst::Planes([o0, o1, o2]) => {
-                let (o0, o1, o2) = (
-                    &mut o0[lo..lo + n],
-                    &mut o1[lo..lo + n],
-                    &mut o2[lo..lo + n],
-                );
-                for i in 0..n {
-                    let inv = if ws[i] >= f32::MIN_POSITIVE {
-                        1.0 / ws[i]
-                    } else {
-                        0.0
-                    };
-                    let keep = ws[i] < f32::MIN_POSITIVE;
-                    o0[i] = if keep { c0[i] } else { a0[i] * inv };
-                    o1[i] = if keep { c1[i] } else { a1[i] * inv };
-                    o2[i] = if keep { c2[i] } else { a2[i] * inv };
-                }
-            }
+            Dst::Planes(o) => write_planes(o, lo, ws, a, c),
             Dst::Bytes(out, inside) => {
-                let (out, inside) = (&mut out[lo..lo + n], &inside[lo..lo + n]);
-                for i in 0..n {
-                    if inside[i] {
-                        let inv = if ws[i] >= f32::MIN_POSITIVE {
-                            1.0 / ws[i]
-                        } else {
-                            0.0
-                        };
-                        let keep = ws[i] < f32::MIN_POSITIVE;
-                        let res = [
-                            if keep { c0[i] } else { a0[i] * inv },
-                            if keep { c1[i] } else { a1[i] * inv },
-                            if keep { c2[i] } else { a2[i] * inv },
-                        ];
-                        // Values lie in [0, 255]: adding 0.5 and truncating rounds.
-                        out[i] = [
-                            (res[0] + 0.5) as u8,
-                            (res[1] + 0.5) as u8,
-                            (res[2] + 0.5) as u8,
-                        ];
-                    }
-                }
+                write_bytes(&mut out[lo..lo + n], &inside[lo..lo + n], ws, a, c)
             }
+        }
+    }
+}
+
+/// The reciprocal of a pixel's weight sum `ws`, and whether the pixel keeps its own
+/// value instead (a weight below the smallest normal float, see [`Kernel::row`]).
+#[inline(always)]
+fn normaliser(ws: f32) -> (f32, bool) {
+    let inv = if ws >= f32::MIN_POSITIVE {
+        1.0 / ws
+    } else {
+        0.0
+    };
+    (inv, ws < f32::MIN_POSITIVE)
+}
+
+/// The horizontal pass's output: the sums `a` over the weights `ws`, or the centre
+/// colours `c`, into the planes `o` from column `lo`.
+#[inline(always)]
+fn write_planes(o: [&mut [f32]; 3], lo: usize, ws: &[f32], a: [&[f32]; 3], c: [&[f32]; 3]) {
+    let n = ws.len();
+    let [o0, o1, o2] = o;
+    let (o0, o1, o2) = (
+        &mut o0[lo..lo + n],
+        &mut o1[lo..lo + n],
+        &mut o2[lo..lo + n],
+    );
+    let (a0, a1, a2) = (&a[0][..n], &a[1][..n], &a[2][..n]);
+    let (c0, c1, c2) = (&c[0][..n], &c[1][..n], &c[2][..n]);
+    for i in 0..n {
+        let (inv, keep) = normaliser(ws[i]);
+        o0[i] = if keep { c0[i] } else { a0[i] * inv };
+        o1[i] = if keep { c1[i] } else { a1[i] * inv };
+        o2[i] = if keep { c2[i] } else { a2[i] * inv };
+    }
+}
+
+/// The vertical pass's output: the sums `a` over the weights `ws`, or the centre colours
+/// `c`, rounded to 8 bits into `out` where `inside` holds.
+#[inline(always)]
+fn write_bytes(out: &mut [[u8; 3]], inside: &[bool], ws: &[f32], a: [&[f32]; 3], c: [&[f32]; 3]) {
+    let n = ws.len();
+    let (out, inside) = (&mut out[..n], &inside[..n]);
+    let (a0, a1, a2) = (&a[0][..n], &a[1][..n], &a[2][..n]);
+    let (c0, c1, c2) = (&c[0][..n], &c[1][..n], &c[2][..n]);
+    for i in 0..n {
+        if inside[i] {
+            let (inv, keep) = normaliser(ws[i]);
+            let res = [
+                if keep { c0[i] } else { a0[i] * inv },
+                if keep { c1[i] } else { a1[i] * inv },
+                if keep { c2[i] } else { a2[i] * inv },
+            ];
+            // Values lie in [0, 255]: adding 0.5 and truncating rounds.
+            out[i] = [
+                (res[0] + 0.5) as u8,
+                (res[1] + 0.5) as u8,
+                (res[2] + 0.5) as u8,
+            ];
         }
     }
 }

@@ -78,82 +78,112 @@ mod tests {
         for cat in all_builtins() {
             let tol = tolerance(&cat.name);
             for t in &cat.threads {
-                let lab = t.color().lab();
-                let chroma = lab.a.hypot(lab.b);
-                let hue = lab.b.atan2(lab.a).to_degrees().rem_euclid(360.0);
-                let name = t.name.to_lowercase();
-                let what = format!("{} {} {} {}", cat.name, t.code, t.name, t.hex());
-                // "Black" as a word: makers' charts also have Blackberry (a fruit colour) and
-                // Black Chrome (a metallic grey, checked with the greys below).
-                let black_chrome = name.contains("black chrome");
-                if name
-                    .split(|c: char| !c.is_alphanumeric())
-                    .any(|w| w == "black")
-                    && !black_chrome
-                {
-                    assert!(lab.l < tol.black_max_l, "{what}: L* {}", lab.l);
-                }
-                if name.contains("white") {
-                    assert!(
-                        lab.l > 90.0 && chroma < 12.0,
-                        "{what}: L* {} C* {chroma}",
-                        lab.l
-                    );
-                }
-                if (black_chrome
-                    || ["gray", "grey", "silver", "pewter"]
-                        .iter()
-                        .any(|g| name.contains(g)))
-                    && !tol.grey_exempt.contains(&t.code.as_str())
-                {
-                    // Warm and cool greys ("Beige Gray", "Warm Gray") carry some chroma.
-                    assert!(chroma < 20.0, "{what}: C* {chroma}");
-                }
-                // "Dark X" is darker, "Light X" lighter and "Pale X" less saturated than "X"
-                // in the same chart.
-                let base = |prefix: &str| {
-                    name.strip_prefix(prefix)
-                        .and_then(|b| cat.threads.iter().find(|u| u.name.to_lowercase() == b))
-                        .map(|u| u.color().lab())
-                };
-                if let Some(u) = base("dark ") {
-                    assert!(lab.l < u.l, "{what}: L* {} not below {}", lab.l, u.l);
-                }
-                if let Some(u) = base("light ") {
-                    assert!(lab.l > u.l, "{what}: L* {} not above {}", lab.l, u.l);
-                }
-                if let Some(u) = base("pale ") {
-                    let cu = u.a.hypot(u.b);
-                    assert!(chroma < cu, "{what}: C* {chroma} not below {cu}");
-                }
-                let hue_in = |lo: f64, hi: f64| {
-                    if lo <= hi {
-                        (lo..=hi).contains(&hue)
-                    } else {
-                        hue >= lo || hue <= hi
-                    }
-                };
-                let floor = |c: f64| c.min(tol.basic_min_chroma);
-                match name.as_str() {
-                    "red" => assert!(
-                        hue_in(10.0, 50.0) && chroma > floor(50.0),
-                        "{what}: h {hue} C* {chroma}"
-                    ),
-                    "yellow" => assert!(
-                        hue_in(80.0, 110.0) && chroma > floor(50.0),
-                        "{what}: h {hue} C* {chroma}"
-                    ),
-                    "green" => assert!(
-                        hue_in(110.0, 180.0) && chroma > floor(30.0),
-                        "{what}: h {hue} C* {chroma}"
-                    ),
-                    "blue" => assert!(
-                        hue_in(230.0, 320.0) && chroma > floor(30.0),
-                        "{what}: h {hue} C* {chroma}"
-                    ),
-                    _ => {}
-                }
+                let n = Named::new(&cat, t);
+                n.check_words(&tol, &t.code);
+                n.check_relative(&cat);
+                n.check_basic_hue(&tol);
             }
+        }
+    }
+
+    /// A thread's lower-case name and its colour in CIE Lab, for the name checks; `what`
+    /// names it in failures.
+    struct Named {
+        name: String,
+        lab: palette::Lab<palette::white_point::D65, f64>,
+        chroma: f64,
+        hue: f64,
+        what: String,
+    }
+
+    impl Named {
+        fn new(cat: &Catalogue, t: &Thread) -> Named {
+            let lab = t.color().lab();
+            Named {
+                name: t.name.to_lowercase(),
+                lab,
+                chroma: lab.a.hypot(lab.b),
+                hue: lab.b.atan2(lab.a).to_degrees().rem_euclid(360.0),
+                what: format!("{} {} {} {}", cat.name, t.code, t.name, t.hex()),
+            }
+        }
+
+        /// Black is dark, White light and neutral, the greys (Gray, Grey, Silver, Pewter,
+        /// Black Chrome) nearly neutral, unless `code` is exempt.
+        fn check_words(&self, tol: &Tolerance, code: &str) {
+            let (name, lab, chroma, what) = (&self.name, self.lab, self.chroma, &self.what);
+            // "Black" as a word: makers' charts also have Blackberry (a fruit colour) and
+            // Black Chrome (a metallic grey, checked with the greys below).
+            let black_chrome = name.contains("black chrome");
+            if name
+                .split(|c: char| !c.is_alphanumeric())
+                .any(|w| w == "black")
+                && !black_chrome
+            {
+                assert!(lab.l < tol.black_max_l, "{what}: L* {}", lab.l);
+            }
+            if name.contains("white") {
+                assert!(
+                    lab.l > 90.0 && chroma < 12.0,
+                    "{what}: L* {} C* {chroma}",
+                    lab.l
+                );
+            }
+            if (black_chrome
+                || ["gray", "grey", "silver", "pewter"]
+                    .iter()
+                    .any(|g| name.contains(g)))
+                && !tol.grey_exempt.contains(&code)
+            {
+                // Warm and cool greys ("Beige Gray", "Warm Gray") carry some chroma.
+                assert!(chroma < 20.0, "{what}: C* {chroma}");
+            }
+        }
+
+        /// "Dark X" is darker, "Light X" lighter and "Pale X" less saturated than "X" in
+        /// the same chart.
+        fn check_relative(&self, cat: &Catalogue) {
+            let (lab, chroma, what) = (self.lab, self.chroma, &self.what);
+            let base = |prefix: &str| {
+                self.name
+                    .strip_prefix(prefix)
+                    .and_then(|b| cat.threads.iter().find(|u| u.name.to_lowercase() == b))
+                    .map(|u| u.color().lab())
+            };
+            if let Some(u) = base("dark ") {
+                assert!(lab.l < u.l, "{what}: L* {} not below {}", lab.l, u.l);
+            }
+            if let Some(u) = base("light ") {
+                assert!(lab.l > u.l, "{what}: L* {} not above {}", lab.l, u.l);
+            }
+            if let Some(u) = base("pale ") {
+                let cu = u.a.hypot(u.b);
+                assert!(chroma < cu, "{what}: C* {chroma} not below {cu}");
+            }
+        }
+
+        /// Plain Red, Yellow, Green and Blue have their hue and enough chroma.
+        fn check_basic_hue(&self, tol: &Tolerance) {
+            let (hue, chroma, what) = (self.hue, self.chroma, &self.what);
+            let hue_in = |lo: f64, hi: f64| {
+                if lo <= hi {
+                    (lo..=hi).contains(&hue)
+                } else {
+                    hue >= lo || hue <= hi
+                }
+            };
+            // Hue range in degrees and chroma floor per name.
+            let (lo, hi, min_chroma): (f64, f64, f64) = match self.name.as_str() {
+                "red" => (10.0, 50.0, 50.0),
+                "yellow" => (80.0, 110.0, 50.0),
+                "green" => (110.0, 180.0, 30.0),
+                "blue" => (230.0, 320.0, 30.0),
+                _ => return,
+            };
+            assert!(
+                hue_in(lo, hi) && chroma > min_chroma.min(tol.basic_min_chroma),
+                "{what}: h {hue} C* {chroma}"
+            );
         }
     }
 

@@ -222,8 +222,8 @@ impl Samples {
         }
         let mut axis = [1.0f64, 1.0, 1.0];
         for _ in 0..100 {
-            let v: [f64; 3] = std::array::from_fn(|a| (0..3).map(|b| cov[a][b] * axis[b]).sum());
-            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let v: [f64; 3] = std::array::from_fn(|a| dot3(&cov[a], &axis));
+            let n = dot3(&v, &v).sqrt();
             if n <= 1e-15 {
                 break;
             }
@@ -243,8 +243,8 @@ impl Samples {
 
     /// Per-sample predicted error of a pair and its coverage, through `f(k, t, error)`.
     fn each_pair_error(&self, b: &[f64; 3], f: &[f64; 3], mut out: impl FnMut(usize, f64, f64)) {
-        let d = [f[0] - b[0], f[1] - b[1], f[2] - b[2]];
-        let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let d = sub3(f, b);
+        let dd = dot3(&d, &d);
         let mix = |t: f64| lab([b[0] + t * d[0], b[1] + t * d[1], b[2] + t * d[2]]);
         for (k, c) in self.lin.iter().enumerate() {
             let t = coverage(c, b, &d, dd);
@@ -275,7 +275,19 @@ fn coverage(c: &[f64; 3], b: &[f64; 3], d: &[f64; 3], dd: f64) -> f64 {
     if dd <= 1e-12 {
         return 0.0;
     }
-    (((c[0] - b[0]) * d[0] + (c[1] - b[1]) * d[1] + (c[2] - b[2]) * d[2]) / dd).clamp(0.0, 1.0)
+    (dot3(&sub3(c, b), d) / dd).clamp(0.0, 1.0)
+}
+
+/// `a - b`.
+#[inline]
+fn sub3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// `a . b`, summed in component order.
+#[inline]
+fn dot3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// One region's colours, ready for choosing threads and computing the tone.
@@ -536,7 +548,7 @@ impl RegionLook {
         let mut out: Vec<usize> = by_single.iter().take(budget / 4).copied().collect();
         let s = &self.search;
         let (mean, axis) = s.main_axis();
-        let proj = |c: &[f64; 3]| (0..3).map(|k| (c[k] - mean[k]) * axis[k]).sum::<f64>();
+        let proj = |c: &[f64; 3]| dot3(&sub3(c, &mean), &axis);
         // Anchor colours: samples at weighted quantiles along the axis.
         let mut order: Vec<usize> = (0..s.len()).collect();
         order.sort_by(|&a, &b| proj(&s.lin[a]).total_cmp(&proj(&s.lin[b])).then(a.cmp(&b)));
@@ -571,8 +583,8 @@ impl RegionLook {
         let hi = s.lin[anchors[anchors.len() - 1]];
         let per_end = (budget / 4).max(2);
         for (from, to) in [(lo, hi), (hi, lo)] {
-            let dir = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
-            let dn = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+            let dir = sub3(&to, &from);
+            let dn = dot3(&dir, &dir).sqrt();
             if dn <= 1e-9 {
                 continue;
             }
@@ -581,12 +593,12 @@ impl RegionLook {
                 .iter()
                 .enumerate()
                 .filter_map(|(i, c)| {
-                    let v = [c[0] - from[0], c[1] - from[1], c[2] - from[2]];
-                    let along = (v[0] * dir[0] + v[1] * dir[1] + v[2] * dir[2]) / dn;
+                    let v = sub3(c, &from);
+                    let along = dot3(&v, &dir) / dn;
                     if along < 0.5 * dn {
                         return None;
                     }
-                    let vn = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                    let vn = dot3(&v, &v).sqrt();
                     Some((1.0 - along / vn.max(1e-12), i))
                 })
                 .collect();
@@ -616,7 +628,7 @@ impl RegionLook {
     pub fn exact_pair(&self) -> (Color, Color) {
         let s = &self.fine;
         let (mean, axis) = s.main_axis();
-        let proj = |c: &[f64; 3]| (0..3).map(|k| (c[k] - mean[k]) * axis[k]).sum::<f64>();
+        let proj = |c: &[f64; 3]| dot3(&sub3(c, &mean), &axis);
         let mut order: Vec<usize> = (0..s.len()).collect();
         order.sort_by(|&a, &b| proj(&s.lin[a]).total_cmp(&proj(&s.lin[b])).then(a.cmp(&b)));
         let at_weight = |q: f64| {
@@ -639,8 +651,8 @@ impl RegionLook {
             let (mut aa, mut ab, mut bb) = (0.0, 0.0, 0.0);
             let mut rb = [0.0f64; 3];
             let mut rf = [0.0f64; 3];
-            let d = [f[0] - b[0], f[1] - b[1], f[2] - b[2]];
-            let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let d = sub3(&f, &b);
+            let dd = dot3(&d, &d);
             for (c, &w) in s.lin.iter().zip(&s.w) {
                 let t = coverage(c, &b, &d, dd);
                 let u = 1.0 - t;
@@ -687,12 +699,8 @@ impl RegionLook {
     /// [`Prediction::foreground_share`].
     pub fn tone(&self, bg: Color, fg: Color) -> ScalarGrid {
         let b = bg.linear;
-        let d = [
-            fg.linear[0] - b[0],
-            fg.linear[1] - b[1],
-            fg.linear[2] - b[2],
-        ];
-        let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let d = sub3(&fg.linear, &b);
+        let dd = dot3(&d, &d);
         let tone_of = |c: &[f32; 3]| coverage(&c.map(f64::from), &b, &d, dd);
         let threads = par::threads_for(self.mask.width() as usize * self.mask.height() as usize);
         tone_grid(&self.mask, threads, |k| tone_of(&self.colors[k]))

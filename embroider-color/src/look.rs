@@ -232,6 +232,33 @@ impl Samples {
         (mean, axis)
     }
 
+    /// The weighted mean and main axis ([`Samples::main_axis`]) and the samples' indices
+    /// sorted by their projection on that axis (ties: the smaller index).
+    fn axis_order(&self) -> ([f64; 3], [f64; 3], Vec<usize>) {
+        let (mean, axis) = self.main_axis();
+        let proj = |c: &[f64; 3]| dot3(&sub3(c, &mean), &axis);
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_by(|&a, &b| {
+            proj(&self.lin[a])
+                .total_cmp(&proj(&self.lin[b]))
+                .then(a.cmp(&b))
+        });
+        (mean, axis, order)
+    }
+
+    /// The first sample of `order` at which the cumulative weight reaches `q`, or the
+    /// last one (`None` without samples).
+    fn weighted_quantile(&self, order: &[usize], q: f64) -> Option<usize> {
+        let mut acc = 0.0;
+        for &k in order {
+            acc += self.w[k];
+            if acc >= q {
+                return Some(k);
+            }
+        }
+        order.last().copied()
+    }
+
     /// Mean predicted error of one colour.
     fn single_error(&self, c_lab: &[f64; 3]) -> f64 {
         self.lab
@@ -547,24 +574,11 @@ impl RegionLook {
         let budget = self.params.shortlist;
         let mut out: Vec<usize> = by_single.iter().take(budget / 4).copied().collect();
         let s = &self.search;
-        let (mean, axis) = s.main_axis();
-        let proj = |c: &[f64; 3]| dot3(&sub3(c, &mean), &axis);
         // Anchor colours: samples at weighted quantiles along the axis.
-        let mut order: Vec<usize> = (0..s.len()).collect();
-        order.sort_by(|&a, &b| proj(&s.lin[a]).total_cmp(&proj(&s.lin[b])).then(a.cmp(&b)));
-        let quantile = |q: f64| {
-            let mut acc = 0.0;
-            for &k in &order {
-                acc += s.w[k];
-                if acc >= q {
-                    return k;
-                }
-            }
-            order[order.len() - 1]
-        };
+        let (_, _, order) = s.axis_order();
         let anchors: Vec<usize> = [0.02, 0.15, 0.35, 0.5, 0.65, 0.85, 0.98]
             .iter()
-            .map(|&q| quantile(q))
+            .filter_map(|&q| s.weighted_quantile(&order, q))
             .collect();
         let per_anchor = (budget / 4 / anchors.len()).max(2);
         for &k in &anchors {
@@ -627,19 +641,11 @@ impl RegionLook {
     /// the segment fits the pixels.
     pub fn exact_pair(&self) -> (Color, Color) {
         let s = &self.fine;
-        let (mean, axis) = s.main_axis();
+        let (mean, axis, order) = s.axis_order();
         let proj = |c: &[f64; 3]| dot3(&sub3(c, &mean), &axis);
-        let mut order: Vec<usize> = (0..s.len()).collect();
-        order.sort_by(|&a, &b| proj(&s.lin[a]).total_cmp(&proj(&s.lin[b])).then(a.cmp(&b)));
         let at_weight = |q: f64| {
-            let mut acc = 0.0;
-            for &k in &order {
-                acc += s.w[k];
-                if acc >= q {
-                    return proj(&s.lin[k]);
-                }
-            }
-            order.last().map_or(0.0, |&k| proj(&s.lin[k]))
+            s.weighted_quantile(&order, q)
+                .map_or(0.0, |k| proj(&s.lin[k]))
         };
         let (p_lo, p_hi) = (at_weight(0.02), at_weight(0.98));
         let point = |p: f64| -> [f64; 3] {

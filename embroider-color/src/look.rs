@@ -22,12 +22,12 @@
 use crate::color::{Color, srgb_to_linear_lut};
 use crate::error::Error;
 use crate::mask::PixelMask;
-use crate::par::{self, BLOCK_ROWS};
-use crate::pca::{ToneParams, region_rgb, tone_row};
+use crate::par;
+use crate::pca::{ToneParams, region_rgb, statistics_pixels, tone_grid};
 use crate::threads::Catalogue;
 use crate::threads::ThreadColor;
 use embroider_core::internals::require_range;
-use embroider_core::{GridSpec, Region, ScalarGrid, pt};
+use embroider_core::{Region, ScalarGrid};
 use image::RgbImage;
 
 /// Parameters of the look-based thread choice.
@@ -212,14 +212,41 @@ impl Samples {
         }
         let mut axis = [1.0f64, 1.0, 1.0];
         for _ in 0..100 {
-            let v: [f64; 3] = std::array::from_fn(|a| (0..3).map(|b| cov[a][b] * axis[b]).sum());
-            let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let v: [f64; 3] = std::array::from_fn(|a| dot3(&cov[a], &axis));
+            let n = dot3(&v, &v).sqrt();
             if n <= 1e-15 {
                 break;
             }
             axis = v.map(|x| x / n);
         }
         (mean, axis)
+    }
+
+    /// The weighted mean and main axis ([`Samples::main_axis`]) and the samples' indices
+    /// sorted by their projection on that axis (ties: the smaller index).
+    fn axis_order(&self) -> ([f64; 3], [f64; 3], Vec<usize>) {
+        let (mean, axis) = self.main_axis();
+        let proj = |c: &[f64; 3]| dot3(&sub3(c, &mean), &axis);
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_by(|&a, &b| {
+            proj(&self.lin[a])
+                .total_cmp(&proj(&self.lin[b]))
+                .then(a.cmp(&b))
+        });
+        (mean, axis, order)
+    }
+
+    /// The first sample of `order` at which the cumulative weight reaches `q`, or the
+    /// last one (`None` without samples).
+    fn weighted_quantile(&self, order: &[usize], q: f64) -> Option<usize> {
+        let mut acc = 0.0;
+        for &k in order {
+            acc += self.w[k];
+            if acc >= q {
+                return Some(k);
+            }
+        }
+        order.last().copied()
     }
 
     /// Mean predicted error of one colour.
@@ -233,8 +260,8 @@ impl Samples {
 
     /// Per-sample predicted error of a pair and its coverage, through `f(k, t, error)`.
     fn each_pair_error(&self, b: &[f64; 3], f: &[f64; 3], mut out: impl FnMut(usize, f64, f64)) {
-        let d = [f[0] - b[0], f[1] - b[1], f[2] - b[2]];
-        let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let d = sub3(f, b);
+        let dd = dot3(&d, &d);
         let mix = |t: f64| lab([b[0] + t * d[0], b[1] + t * d[1], b[2] + t * d[2]]);
         for (k, c) in self.lin.iter().enumerate() {
             let t = coverage(c, b, &d, dd);
@@ -265,7 +292,19 @@ fn coverage(c: &[f64; 3], b: &[f64; 3], d: &[f64; 3], dd: f64) -> f64 {
     if dd <= 1e-12 {
         return 0.0;
     }
-    (((c[0] - b[0]) * d[0] + (c[1] - b[1]) * d[1] + (c[2] - b[2]) * d[2]) / dd).clamp(0.0, 1.0)
+    (dot3(&sub3(c, b), d) / dd).clamp(0.0, 1.0)
+}
+
+/// `a - b`.
+#[inline]
+fn sub3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// `a . b`, summed in component order.
+#[inline]
+fn dot3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// One region's colours, ready for choosing threads and computing the tone.
@@ -304,13 +343,7 @@ impl RegionLook {
             .iter()
             .map(|c| c.map(|v| lut[usize::from(v)] as f32))
             .collect();
-        let pixels = mask.count();
-        let eroded = mask.eroded(tone.border_px);
-        let stats = if tone.border_px > 0 && 4 * eroded.count() >= pixels {
-            eroded
-        } else {
-            mask.clone()
-        };
+        let (stats, _) = statistics_pixels(&mask, mask.count(), tone.border_px);
         // The tone, too, comes from the blurred colours: thread lines 0.4 to 4 mm apart
         // cannot sew finer detail, and following it only adds sinks and connectors
         // (measured in docs/color.md).
@@ -402,20 +435,50 @@ impl RegionLook {
     /// partner of one thread, then of the other, until neither changes), and the
     /// finalists scored on the fine samples. Pairs are unordered.
     pub fn menu(&self, palette: &PreparedPalette, keep: usize) -> Menu {
-        let n = palette.len();
         let keep = keep.max(1);
-        if n == 0 {
+        if palette.is_empty() {
             return Menu {
                 pairs: Vec::new(),
                 singles: Vec::new(),
             };
         }
+        let (by_single, singles) = self.best_singles(palette, keep);
+        if palette.len() < 2 {
+            return Menu {
+                pairs: Vec::new(),
+                singles,
+            };
+        }
+        let scored = self.scored_shortlist(palette, &by_single);
+        let mut pairs: Vec<LookOption> = self
+            .finalists(palette, &scored)
+            .into_iter()
+            .filter(|(i, j)| i != j)
+            .map(|(i, j)| LookOption {
+                background: i,
+                foreground: Some(j),
+                error: self.fine.pair_error(&palette.lin[i], &palette.lin[j]),
+            })
+            .collect();
+        sort_options(&mut pairs);
+        pairs.truncate(keep);
+        Menu { pairs, singles }
+    }
+
+    /// Every thread of `palette` ranked by its error on the search samples (ties: the
+    /// smaller index), and the best `keep` singles on the fine samples (chosen among the
+    /// best `max(keep, 4)` of that ranking).
+    fn best_singles(
+        &self,
+        palette: &PreparedPalette,
+        keep: usize,
+    ) -> (Vec<usize>, Vec<LookOption>) {
         let singles: Vec<f64> = palette
             .lab
             .iter()
             .map(|l| self.search.single_error(l))
             .collect();
-        let mut by_single: Vec<usize> = (0..n).collect();
+        let mut by_single: Vec<usize> = (0..palette.len()).collect();
         by_single.sort_by(|&a, &b| singles[a].total_cmp(&singles[b]).then(a.cmp(&b)));
         let mut menu_singles: Vec<LookOption> = by_single
             .iter()
@@ -428,14 +491,17 @@ impl RegionLook {
             .collect();
         sort_options(&mut menu_singles);
         menu_singles.truncate(keep);
-        if n < 2 {
-            return Menu {
-                pairs: Vec::new(),
-                singles: menu_singles,
-            };
-        }
+        (by_single, menu_singles)
+    }
 
-        let short = self.shortlist(palette, &by_single);
+    /// Every pair of the [shortlist](Self::shortlist) with its error on the search samples,
+    /// as `(error, i, j)` with `i < j`, best first, without repeats.
+    fn scored_shortlist(
+        &self,
+        palette: &PreparedPalette,
+        by_single: &[usize],
+    ) -> Vec<(f64, usize, usize)> {
+        let short = self.shortlist(palette, by_single);
         let mut scored: Vec<(f64, usize, usize)> = Vec::new();
         for (a, &i) in short.iter().enumerate() {
             for &j in &short[a + 1..] {
@@ -445,17 +511,21 @@ impl RegionLook {
         }
         scored.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
         scored.dedup_by(|a, b| (a.1, a.2) == (b.1, b.2));
+        scored
+    }
 
-        // Alternating refinement over the whole palette from the best few pairs.
+    /// The pairs to score on the fine samples: the best 12 of `scored` and, by alternating
+    /// refinement over the whole palette, the best partner of one thread, then of the
+    /// other, from each of the best 3, until neither changes (4 rounds at most). Sorted,
+    /// without repeats.
+    fn finalists(
+        &self,
+        palette: &PreparedPalette,
+        scored: &[(f64, usize, usize)],
+    ) -> Vec<(usize, usize)> {
         let mut finalists: Vec<(usize, usize)> =
             scored.iter().take(12).map(|s| (s.1, s.2)).collect();
-        for &(i0, j0) in scored
-            .iter()
-            .take(3)
-            .map(|s| (s.1, s.2))
-            .collect::<Vec<_>>()
-            .iter()
-        {
+        for &(_, i0, j0) in scored.iter().take(3) {
             let (mut i, mut j) = (i0, j0);
             for _ in 0..4 {
                 let j2 = self.best_partner(palette, i, j);
@@ -469,21 +539,7 @@ impl RegionLook {
         }
         finalists.sort_unstable();
         finalists.dedup();
-        let mut pairs: Vec<LookOption> = finalists
-            .into_iter()
-            .filter(|(i, j)| i != j)
-            .map(|(i, j)| LookOption {
-                background: i,
-                foreground: Some(j),
-                error: self.fine.pair_error(&palette.lin[i], &palette.lin[j]),
-            })
-            .collect();
-        sort_options(&mut pairs);
-        pairs.truncate(keep);
-        Menu {
-            pairs,
-            singles: menu_singles,
-        }
+        finalists
     }
 
     /// The thread of `palette` (other than `fixed`) that pairs best with `fixed` on the
@@ -508,24 +564,11 @@ impl RegionLook {
         let budget = self.params.shortlist;
         let mut out: Vec<usize> = by_single.iter().take(budget / 4).copied().collect();
         let s = &self.search;
-        let (mean, axis) = s.main_axis();
-        let proj = |c: &[f64; 3]| (0..3).map(|k| (c[k] - mean[k]) * axis[k]).sum::<f64>();
         // Anchor colours: samples at weighted quantiles along the axis.
-        let mut order: Vec<usize> = (0..s.len()).collect();
-        order.sort_by(|&a, &b| proj(&s.lin[a]).total_cmp(&proj(&s.lin[b])).then(a.cmp(&b)));
-        let quantile = |q: f64| {
-            let mut acc = 0.0;
-            for &k in &order {
-                acc += s.w[k];
-                if acc >= q {
-                    return k;
-                }
-            }
-            order[order.len() - 1]
-        };
+        let (_, _, order) = s.axis_order();
         let anchors: Vec<usize> = [0.02, 0.15, 0.35, 0.5, 0.65, 0.85, 0.98]
             .iter()
-            .map(|&q| quantile(q))
+            .filter_map(|&q| s.weighted_quantile(&order, q))
             .collect();
         let per_anchor = (budget / 4 / anchors.len()).max(2);
         for &k in &anchors {
@@ -544,8 +587,8 @@ impl RegionLook {
         let hi = s.lin[anchors[anchors.len() - 1]];
         let per_end = (budget / 4).max(2);
         for (from, to) in [(lo, hi), (hi, lo)] {
-            let dir = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
-            let dn = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+            let dir = sub3(&to, &from);
+            let dn = dot3(&dir, &dir).sqrt();
             if dn <= 1e-9 {
                 continue;
             }
@@ -554,12 +597,12 @@ impl RegionLook {
                 .iter()
                 .enumerate()
                 .filter_map(|(i, c)| {
-                    let v = [c[0] - from[0], c[1] - from[1], c[2] - from[2]];
-                    let along = (v[0] * dir[0] + v[1] * dir[1] + v[2] * dir[2]) / dn;
+                    let v = sub3(c, &from);
+                    let along = dot3(&v, &dir) / dn;
                     if along < 0.5 * dn {
                         return None;
                     }
-                    let vn = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                    let vn = dot3(&v, &v).sqrt();
                     Some((1.0 - along / vn.max(1e-12), i))
                 })
                 .collect();
@@ -588,19 +631,11 @@ impl RegionLook {
     /// the segment fits the pixels.
     pub fn exact_pair(&self) -> (Color, Color) {
         let s = &self.fine;
-        let (mean, axis) = s.main_axis();
-        let proj = |c: &[f64; 3]| (0..3).map(|k| (c[k] - mean[k]) * axis[k]).sum::<f64>();
-        let mut order: Vec<usize> = (0..s.len()).collect();
-        order.sort_by(|&a, &b| proj(&s.lin[a]).total_cmp(&proj(&s.lin[b])).then(a.cmp(&b)));
+        let (mean, axis, order) = s.axis_order();
+        let proj = |c: &[f64; 3]| dot3(&sub3(c, &mean), &axis);
         let at_weight = |q: f64| {
-            let mut acc = 0.0;
-            for &k in &order {
-                acc += s.w[k];
-                if acc >= q {
-                    return proj(&s.lin[k]);
-                }
-            }
-            order.last().map_or(0.0, |&k| proj(&s.lin[k]))
+            s.weighted_quantile(&order, q)
+                .map_or(0.0, |k| proj(&s.lin[k]))
         };
         let (p_lo, p_hi) = (at_weight(0.02), at_weight(0.98));
         let point = |p: f64| -> [f64; 3] {
@@ -612,8 +647,8 @@ impl RegionLook {
             let (mut aa, mut ab, mut bb) = (0.0, 0.0, 0.0);
             let mut rb = [0.0f64; 3];
             let mut rf = [0.0f64; 3];
-            let d = [f[0] - b[0], f[1] - b[1], f[2] - b[2]];
-            let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let d = sub3(&f, &b);
+            let dd = dot3(&d, &d);
             for (c, &w) in s.lin.iter().zip(&s.w) {
                 let t = coverage(c, &b, &d, dd);
                 let u = 1.0 - t;
@@ -659,39 +694,12 @@ impl RegionLook {
     /// 2 nodes on every side, a ring of neighbour means, NaN beyond). The mean `t` is
     /// [`Prediction::foreground_share`].
     pub fn tone(&self, bg: Color, fg: Color) -> ScalarGrid {
-        let (w, h) = (self.mask.width() as usize, self.mask.height() as usize);
-        let (gw, gh) = (w + 4, h + 4);
         let b = bg.linear;
-        let d = [
-            fg.linear[0] - b[0],
-            fg.linear[1] - b[1],
-            fg.linear[2] - b[2],
-        ];
-        let dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        let d = sub3(&fg.linear, &b);
+        let dd = dot3(&d, &d);
         let tone_of = |c: &[f32; 3]| coverage(&c.map(f64::from), &b, &d, dd);
-        let mut pad = vec![false; gw * gh];
-        for (y, row) in self.mask.inside().chunks_exact(w).enumerate() {
-            pad[(y + 2) * gw + 2..(y + 2) * gw + 2 + w].copy_from_slice(row);
-        }
-        let mut values = vec![0.0f64; gw * gh];
-        let threads = par::threads_for(w * h);
-        par::map_blocks_mut(&mut values, gw, gh, BLOCK_ROWS, threads, |rows, g| {
-            for (gy, g) in rows.zip(g.chunks_exact_mut(gw)) {
-                tone_row(g, gy, &pad, gw, |gx, gy| {
-                    tone_of(&self.colors[(gy - 2) * w + gx - 2])
-                });
-            }
-        });
-        let spec = GridSpec {
-            origin: pt(
-                f64::from(self.mask.x0()) - 1.5,
-                f64::from(self.mask.y0()) - 1.5,
-            ),
-            spacing: 1.0,
-            nx: gw,
-            ny: gh,
-        };
-        ScalarGrid { spec, values }
+        let threads = par::threads_for(self.mask.width() as usize * self.mask.height() as usize);
+        tone_grid(&self.mask, threads, |k| tone_of(&self.colors[k]))
     }
 }
 
@@ -903,6 +911,7 @@ pub(crate) fn ciede2000(p: &[f64; 3], q: &[f64; 3]) -> f64 {
 mod tests {
     use super::*;
     use crate::color::delta_e2000;
+    use embroider_core::pt;
     use image::Rgb;
 
     fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Region {

@@ -149,7 +149,10 @@ pub(super) const THUMB_W: i32 = 39;
 pub(super) const THUMB_H: i32 = 29;
 
 impl Thumbnails {
-    pub(super) fn new((min_x, min_y, max_x, max_y): (i32, i32, i32, i32), blocks: usize) -> Thumbnails {
+    pub(super) fn new(
+        (min_x, min_y, max_x, max_y): (i32, i32, i32, i32),
+        blocks: usize,
+    ) -> Thumbnails {
         let (w, h) = (
             f64::from((max_x - min_x).max(1)),
             f64::from((max_y - min_y).max(1)),

@@ -32,6 +32,7 @@
 mod assign;
 #[cfg(feature = "engine")]
 mod cholesky;
+pub mod csr;
 mod divergence;
 mod error;
 mod field;

@@ -1,6 +1,7 @@
 //! Simple polygons with the queries the engine needs: containment, distance, closest point,
 //! outward normal, arclength and segment crossing, all backed by a uniform edge grid.
 
+use crate::csr::Csr;
 use crate::error::Error;
 use crate::geom::{BBox, Point, Vector, closest_on_segment, cross, orient, pt};
 use crate::grid::GridSpec;
@@ -525,12 +526,10 @@ struct EdgeGrid {
     inv_cell: f64,
     nx: usize,
     ny: usize,
-    /// CSR layout: edges of cell `c` are `ids[start[c]..start[c + 1]]`.
-    start: Vec<u32>,
-    ids: Vec<u32>,
+    /// The edges through each cell.
+    cells: Csr<u32, u32>,
     /// Edges overlapping each row's y band, for ray casting.
-    row_start: Vec<u32>,
-    row_ids: Vec<u32>,
+    rows: Csr<u32, u32>,
     /// Inside status of each cell's centre (by the parity along the row's centre line).
     status: Vec<bool>,
 }
@@ -554,10 +553,8 @@ impl EdgeGrid {
             inv_cell: 1.0 / cell,
             nx,
             ny,
-            start: Vec::new(),
-            ids: Vec::new(),
-            row_start: Vec::new(),
-            row_ids: Vec::new(),
+            cells: Csr::default(),
+            rows: Csr::default(),
             status: vec![false; nx * ny],
         };
         // Cell lists.
@@ -574,8 +571,8 @@ impl EdgeGrid {
         pairs.sort_unstable();
         pairs.dedup();
         rows.sort_unstable();
-        (grid.start, grid.ids) = csr(&pairs, nx * ny);
-        (grid.row_start, grid.row_ids) = csr(&rows, ny);
+        grid.cells = Csr::from_sorted(nx * ny, pairs.iter().map(|&(c, e)| (c as usize, e)));
+        grid.rows = Csr::from_sorted(ny, rows.iter().map(|&(r, e)| (r as usize, e)));
         // Status of edge-free cells from the parity of crossings along each row's centre line.
         for r in 0..ny {
             let y = origin.y + (r as f64 + 0.5) * cell;
@@ -617,11 +614,11 @@ impl EdgeGrid {
     }
 
     fn cell_edges(&self, c: usize) -> &[u32] {
-        &self.ids[self.start[c] as usize..self.start[c + 1] as usize]
+        self.cells.row(c)
     }
 
     fn row_edges(&self, r: usize) -> &[u32] {
-        &self.row_ids[self.row_start[r] as usize..self.row_start[r + 1] as usize]
+        self.rows.row(r)
     }
 
     /// Calls `f` for every cell the segment passes through.
@@ -674,18 +671,6 @@ impl EdgeGrid {
         }
         best
     }
-}
-
-/// Builds a CSR layout from sorted `(bucket, id)` pairs.
-fn csr(pairs: &[(u32, u32)], buckets: usize) -> (Vec<u32>, Vec<u32>) {
-    let mut start = vec![0u32; buckets + 1];
-    for &(b, _) in pairs {
-        start[b as usize + 1] += 1;
-    }
-    for i in 0..buckets {
-        start[i + 1] += start[i];
-    }
-    (start, pairs.iter().map(|&(_, id)| id).collect())
 }
 
 #[cfg(test)]

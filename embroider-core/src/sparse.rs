@@ -11,8 +11,9 @@
 //! own numeric phase) live in the benches crate (`embroider_benches::baselines`).
 
 use crate::cholesky::{Supernodal, postordered};
+use crate::csr::Csr;
 use crate::error::Error;
-use crate::geom::Point;
+use crate::geom::{BBox, Point};
 
 /// Accumulates the entries of a symmetric matrix. Only `i >= j` is stored; `add(i, j, v)` with
 /// `i != j` means both `A[i][j]` and `A[j][i]` receive `v`. Repeated entries are summed.
@@ -98,50 +99,24 @@ impl SymmetricBuilder {
 /// cost as much as the ordering itself).
 pub fn adjacency(m: &SymmetricBuilder) -> (Vec<usize>, Vec<u32>) {
     let n = m.n;
-    let mut start = vec![0usize; n + 1];
-    for &(i, j, _) in &m.entries {
-        if i != j {
-            start[i as usize + 1] += 1;
-            start[j as usize + 1] += 1;
-        }
-    }
-    for i in 0..n {
-        start[i + 1] += start[i];
-    }
     // Bucket by the neighbour first, then by the node: the second pass leaves every list
     // sorted, so repeats sit next to each other.
-    let mut by_nbr = vec![(0u32, 0u32); start[n]];
-    let mut fill = start.clone();
-    for &(i, j, _) in &m.entries {
-        if i != j {
-            by_nbr[fill[j as usize]] = (i, j);
-            fill[j as usize] += 1;
-            by_nbr[fill[i as usize]] = (j, i);
-            fill[i as usize] += 1;
-        }
-    }
-    let mut nbr = vec![0u32; start[n]];
-    fill.copy_from_slice(&start);
-    for &(node, other) in &by_nbr {
-        nbr[fill[node as usize]] = other;
-        fill[node as usize] += 1;
-    }
-    // Drop repeats in place.
-    let mut out_start = vec![0usize; n + 1];
-    let mut w = 0;
-    for v in 0..n {
-        let mut last = u32::MAX;
-        for k in start[v]..start[v + 1] {
-            if nbr[k] != last {
-                last = nbr[k];
-                nbr[w] = last;
-                w += 1;
-            }
-        }
-        out_start[v + 1] = w;
-    }
-    nbr.truncate(w);
-    (out_start, nbr)
+    let by_nbr: Csr<(u32, u32)> = Csr::from_pairs(
+        n,
+        m.entries
+            .iter()
+            .filter(|&&(i, j, _)| i != j)
+            .flat_map(|&(i, j, _)| [(j as usize, (i, j)), (i as usize, (j, i))]),
+    );
+    let mut nbr: Csr<u32> = Csr::from_pairs(
+        n,
+        by_nbr
+            .values()
+            .iter()
+            .map(|&(node, other)| (node as usize, other)),
+    );
+    nbr.dedup_rows();
+    nbr.into_parts()
 }
 
 /// A fill-reducing order (`order[new] = old`) by recursive coordinate bisection: split the
@@ -177,13 +152,8 @@ fn dissect(
         order.extend_from_slice(nodes);
         return;
     }
-    let (mut lo, mut hi) = (coords[nodes[0]], coords[nodes[0]]);
-    for &v in nodes.iter() {
-        let p = coords[v];
-        lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
-        hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
-    }
-    let axis = usize::from(hi.y - lo.y > hi.x - lo.x);
+    let b = BBox::from_points(nodes.iter().map(|&v| &coords[v])).expect("more than a leaf");
+    let axis = usize::from(b.height() > b.width());
     let key = |v: usize| (coords[v][axis], v);
     let mid = nodes.len() / 2;
     nodes.select_nth_unstable_by(mid, |&a, &b| {
@@ -236,6 +206,90 @@ fn dissect(
 /// only, so the fresh mark arrays stay a few times `n`.
 fn nodes_len_is_large(len: usize, n: usize) -> bool {
     len >= 4_096 && len * 8 >= n
+}
+
+/// The lower triangle of `matrix` as CSC `(col_ptr, row_idx)`: entries (row >= col) sorted
+/// by (col, row), duplicates summed; and for each builder entry its slot among the stored
+/// values. Two stable counting sorts (by row, then by column): linear in the entries, where
+/// a comparison sort of a million entries cost more than the numeric factorisation.
+fn lower_csc(matrix: &SymmetricBuilder) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let n = matrix.n;
+    let entries = &matrix.entries;
+    let by_row: Csr<usize> = Csr::from_pairs(
+        n,
+        entries
+            .iter()
+            .enumerate()
+            .map(|(k, &(i, _, _))| (i as usize, k)),
+    );
+    let by_col: Csr<usize> = Csr::from_pairs(
+        n,
+        by_row.values().iter().map(|&k| (entries[k].1 as usize, k)),
+    );
+    // Duplicates are now next to each other: keep the first of each, and record where
+    // every entry's value is summed.
+    let mut slot = vec![0usize; entries.len()];
+    let mut last = None;
+    let mut stored = 0;
+    let distinct = by_col.values().iter().filter_map(|&k| {
+        let (i, j, _) = entries[k];
+        let first = last != Some((i, j));
+        if first {
+            last = Some((i, j));
+            stored += 1;
+        }
+        slot[k] = stored - 1;
+        first.then_some((j as usize, i as usize))
+    });
+    let (col_ptr, row_idx) = Csr::<usize>::from_sorted(n, distinct).into_parts();
+    (col_ptr, row_idx, slot)
+}
+
+/// faer's supernodal symbolic factorisation of the lower-triangle CSC `(col_ptr, row_idx)`,
+/// under AMD or, when given, `order` followed by a postorder of its elimination tree.
+fn symbolic_cholesky(
+    n: usize,
+    col_ptr: &[usize],
+    row_idx: &[usize],
+    order: Option<&[usize]>,
+) -> Result<faer::sparse::linalg::cholesky::SymbolicCholesky<usize>, Error> {
+    use faer::sparse::SymbolicSparseColMatRef;
+    use faer::sparse::linalg::cholesky::{
+        CholeskySymbolicParams, SymmetricOrdering, factorize_symbolic_cholesky,
+    };
+    let perm_storage;
+    let ord = match order {
+        None => SymmetricOrdering::Amd,
+        Some(o) => {
+            let o = postordered(o, col_ptr, row_idx);
+            let mut inv = vec![0usize; n];
+            for (new, &old) in o.iter().enumerate() {
+                inv[old] = new;
+            }
+            perm_storage = (o, inv);
+            SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
+                &perm_storage.0,
+                &perm_storage.1,
+                n,
+            ))
+        }
+    };
+    let sym = SymbolicSparseColMatRef::new_checked(n, n, col_ptr, None, row_idx);
+    factorize_symbolic_cholesky(
+        sym,
+        faer::Side::Lower,
+        ord,
+        CholeskySymbolicParams {
+            // faer's automatic choice picks its simplicial kernel for our sparser systems,
+            // which measured 5x slower than the supernodal one on them.
+            supernodal_flop_ratio_threshold:
+                faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
+            ..CholeskySymbolicParams::default()
+        },
+    )
+    .map_err(|_| Error::Solver {
+        reason: "out of memory in the symbolic factorisation",
+    })
 }
 
 #[cfg(test)]
@@ -570,90 +624,10 @@ impl SpdSolver {
         matrix: &SymmetricBuilder,
         order: Option<&[usize]>,
     ) -> Result<SpdSolver, Error> {
-        use faer::sparse::SymbolicSparseColMatRef;
-        use faer::sparse::linalg::cholesky::{
-            CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
-            factorize_symbolic_cholesky,
-        };
+        use faer::sparse::linalg::cholesky::SymbolicCholeskyRaw;
         let n = matrix.n;
-        // Lower-triangle CSC: entries (row >= col), sorted by (col, row), duplicates summed.
-        // Two stable counting sorts (by row, then by column): linear in the entries, where a
-        // comparison sort of a million entries cost more than the numeric factorisation.
-        let entries = &matrix.entries;
-        let mut by_row = vec![0usize; entries.len()];
-        let mut cnt = vec![0usize; n + 1];
-        for &(i, _, _) in entries {
-            cnt[i as usize + 1] += 1;
-        }
-        for r in 0..n {
-            cnt[r + 1] += cnt[r];
-        }
-        for (k, &(i, _, _)) in entries.iter().enumerate() {
-            by_row[cnt[i as usize]] = k;
-            cnt[i as usize] += 1;
-        }
-        let mut idx = vec![0usize; entries.len()];
-        cnt.iter_mut().for_each(|c| *c = 0);
-        for &(_, j, _) in entries {
-            cnt[j as usize + 1] += 1;
-        }
-        for c in 0..n {
-            cnt[c + 1] += cnt[c];
-        }
-        for &k in &by_row {
-            let j = entries[k].1 as usize;
-            idx[cnt[j]] = k;
-            cnt[j] += 1;
-        }
-        let mut col_ptr = vec![0usize; n + 1];
-        let mut row_idx = Vec::with_capacity(idx.len());
-        let mut slot = vec![0usize; idx.len()];
-        let mut last = None;
-        for &k in &idx {
-            let (i, j, _) = matrix.entries[k];
-            if last != Some((i, j)) {
-                row_idx.push(i as usize);
-                col_ptr[j as usize + 1] += 1;
-                last = Some((i, j));
-            }
-            slot[k] = row_idx.len() - 1;
-        }
-        for c in 0..n {
-            col_ptr[c + 1] += col_ptr[c];
-        }
-        let perm_storage;
-        let ord = match order {
-            None => SymmetricOrdering::Amd,
-            Some(o) => {
-                let o = postordered(o, &col_ptr, &row_idx);
-                let mut inv = vec![0usize; n];
-                for (new, &old) in o.iter().enumerate() {
-                    inv[old] = new;
-                }
-                perm_storage = (o, inv);
-                SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
-                    &perm_storage.0,
-                    &perm_storage.1,
-                    n,
-                ))
-            }
-        };
-        let sym = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let symbolic = factorize_symbolic_cholesky(
-            sym,
-            faer::Side::Lower,
-            ord,
-            CholeskySymbolicParams {
-                // faer's automatic choice picks its simplicial kernel for our sparser systems,
-                // which measured 5x slower than the supernodal one on them.
-                supernodal_flop_ratio_threshold:
-                    faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
-                ..CholeskySymbolicParams::default()
-            },
-        )
-        .map_err(|_| Error::Solver {
-            reason: "out of memory in the symbolic factorisation",
-        })?;
+        let (col_ptr, row_idx, slot) = lower_csc(matrix);
+        let symbolic = symbolic_cholesky(n, &col_ptr, &row_idx, order)?;
         // faer keeps tiny systems simplicial whatever the threshold; those are refactored by
         // faer itself (and everything with the feature `faer-numeric`, for the comparison in
         // docs/benchmarks.md).

@@ -16,6 +16,7 @@
 //! subtrees are scheduled, so the factor is bit-identical for any number of threads.
 //! The values are laid out exactly as faer lays them out, so faer's solve reads them.
 
+use crate::csr::Csr;
 use crate::error::Error;
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use std::ops::Range;
@@ -72,8 +73,8 @@ pub(crate) struct Supernodal {
     rows: Vec<u32>,
     /// Each supernode's values (column-major, `ncols + pattern` rows), as faer stores them.
     val_ptr: Vec<usize>,
-    upd_ptr: Vec<usize>,
-    upd: Vec<Update>,
+    /// The updates each supernode gathers, its descendants in increasing order.
+    updates: Csr<Update>,
     /// For each stored value of `A` (the caller's lower-triangle CSC order), its place in `L`.
     a_dest: Vec<usize>,
     plan: Plan,
@@ -124,43 +125,46 @@ fn solver_error(reason: &'static str) -> Error {
     Error::Solver { reason }
 }
 
-impl Supernodal {
-    /// The structure for faer's supernodal symbolic factorisation `sym` of the matrix whose
-    /// lower triangle is the CSC `(col_ptr, row_idx)` in the original numbering; `inv` maps
-    /// an original index to its position in the factorisation's order.
-    pub(crate) fn new(
-        sym: &SymbolicSupernodalCholesky<usize>,
-        inv: Option<&[usize]>,
-        col_ptr: &[usize],
-        row_idx: &[usize],
-    ) -> Result<Supernodal, Error> {
-        let n = sym.nrows();
-        let ns = sym.n_supernodes();
-        let mismatch = || solver_error("the symbolic factorisation does not match the matrix");
-        let mut begin = sym.supernode_begin().to_vec();
-        begin.push(n);
-        if begin.len() != ns + 1 || sym.supernode_end() != &begin[1..] {
-            return Err(mismatch());
-        }
-        let row_ptr = sym.col_ptr_for_row_idx().to_vec();
-        let rows: Vec<u32> = sym.row_idx().iter().map(|&r| r as u32).collect();
-        let val_ptr = sym.col_ptr_for_val().to_vec();
-        let mut owner = vec![0u32; n];
-        for s in 0..ns {
-            owner[begin[s]..begin[s + 1]].fill(s as u32);
-        }
-        let pattern = |s: usize| &rows[row_ptr[s]..row_ptr[s + 1]];
-        let ncols = |s: usize| begin[s + 1] - begin[s];
+fn mismatch() -> Error {
+    solver_error("the symbolic factorisation does not match the matrix")
+}
 
-        // Updates, grouped by the supernode they update; descendants in increasing order.
+/// The supernodes of a symbolic factorisation, borrowed while [`Supernodal::new`] derives
+/// its structure from them.
+struct Layout<'a> {
+    /// First column of each supernode, and `n` at the end.
+    begin: &'a [usize],
+    /// Each supernode's rows below its diagonal block, `rows[row_ptr[s]..row_ptr[s + 1]]`.
+    row_ptr: &'a [usize],
+    rows: &'a [u32],
+    val_ptr: &'a [usize],
+    /// The supernode of each column.
+    owner: &'a [u32],
+}
+
+impl Layout<'_> {
+    fn pattern(&self, s: usize) -> &[u32] {
+        &self.rows[self.row_ptr[s]..self.row_ptr[s + 1]]
+    }
+
+    fn ncols(&self, s: usize) -> usize {
+        self.begin[s + 1] - self.begin[s]
+    }
+
+    fn n_supernodes(&self) -> usize {
+        self.begin.len() - 1
+    }
+
+    /// Updates, grouped by the supernode they update; descendants in increasing order.
+    fn updates(&self) -> Csr<Update> {
         let mut groups: Vec<(u32, Update)> = Vec::new();
-        for d in 0..ns {
-            let p = pattern(d);
+        for d in 0..self.n_supernodes() {
+            let p = self.pattern(d);
             let mut i = 0;
             while i < p.len() {
-                let s = owner[p[i] as usize];
+                let s = self.owner[p[i] as usize];
                 let mut j = i + 1;
-                while j < p.len() && owner[p[j] as usize] == s {
+                while j < p.len() && self.owner[p[j] as usize] == s {
                     j += 1;
                 }
                 groups.push((
@@ -174,28 +178,20 @@ impl Supernodal {
                 i = j;
             }
         }
-        let mut upd_ptr = vec![0usize; ns + 1];
-        for &(s, _) in &groups {
-            upd_ptr[s as usize + 1] += 1;
-        }
-        for s in 0..ns {
-            upd_ptr[s + 1] += upd_ptr[s];
-        }
-        let mut fill = upd_ptr.clone();
-        let mut upd = vec![
-            Update {
-                d: 0,
-                start: 0,
-                mid: 0
-            };
-            groups.len()
-        ];
-        for &(s, u) in &groups {
-            upd[fill[s as usize]] = u;
-            fill[s as usize] += 1;
-        }
+        Csr::from_pairs(
+            self.n_supernodes(),
+            groups.iter().map(|&(s, u)| (s as usize, u)),
+        )
+    }
 
-        // Where each value of A lands in L.
+    /// Where each value of A (the lower-triangle CSC `(col_ptr, row_idx)`, `inv` the
+    /// factorisation's order) lands in L.
+    fn a_destinations(
+        &self,
+        inv: Option<&[usize]>,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+    ) -> Result<Vec<usize>, Error> {
         let mut a_dest = Vec::with_capacity(row_idx.len());
         for j in 0..col_ptr.len() - 1 {
             for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
@@ -204,51 +200,100 @@ impl Supernodal {
                     None => (i, j),
                 };
                 let (r, c) = (pi.max(pj), pi.min(pj));
-                let s = owner[c] as usize;
-                let nr = ncols(s) + pattern(s).len();
-                let local = if r < begin[s + 1] {
-                    r - begin[s]
+                let s = self.owner[c] as usize;
+                let nr = self.ncols(s) + self.pattern(s).len();
+                let local = if r < self.begin[s + 1] {
+                    r - self.begin[s]
                 } else {
-                    ncols(s)
-                        + pattern(s)
+                    self.ncols(s)
+                        + self
+                            .pattern(s)
                             .binary_search(&(r as u32))
                             .map_err(|_| mismatch())?
                 };
-                a_dest.push(val_ptr[s] + (c - begin[s]) * nr + local);
+                a_dest.push(self.val_ptr[s] + (c - self.begin[s]) * nr + local);
             }
         }
+        Ok(a_dest)
+    }
 
-        // Work per supernode (multiply-adds): its incoming updates and its own block.
-        let mut work = vec![0.0f64; ns];
+    /// Work per supernode (multiply-adds): its incoming updates and its own block.
+    fn work(&self, updates: &Csr<Update>) -> Vec<f64> {
+        let mut work = vec![0.0f64; self.n_supernodes()];
         for (s, w) in work.iter_mut().enumerate() {
-            let (nc, nr) = (ncols(s) as f64, (ncols(s) + pattern(s).len()) as f64);
+            let (nc, nr) = (
+                self.ncols(s) as f64,
+                (self.ncols(s) + self.pattern(s).len()) as f64,
+            );
             *w = nr * nc * nc / 2.0;
-            for u in &upd[upd_ptr[s]..upd_ptr[s + 1]] {
+            for u in updates.row(s) {
                 let d = u.d as usize;
-                let mq = (pattern(d).len() - u.start as usize) as f64;
-                *w += mq * u.mid as f64 * ncols(d) as f64;
+                let mq = (self.pattern(d).len() - u.start as usize) as f64;
+                *w += mq * u.mid as f64 * self.ncols(d) as f64;
             }
         }
-        let mut parent = vec![usize::MAX; ns];
+        work
+    }
+
+    /// The supernodal elimination tree: each supernode's parent, `usize::MAX` for roots.
+    fn parents(&self) -> Vec<usize> {
+        let mut parent = vec![usize::MAX; self.n_supernodes()];
         for (s, p) in parent.iter_mut().enumerate() {
-            if let Some(&r) = pattern(s).first() {
-                *p = owner[r as usize] as usize;
+            if let Some(&r) = self.pattern(s).first() {
+                *p = self.owner[r as usize] as usize;
             }
         }
-        let plan = Planner::new(&parent, &work).plan();
+        parent
+    }
+}
+
+impl Supernodal {
+    /// The structure for faer's supernodal symbolic factorisation `sym` of the matrix whose
+    /// lower triangle is the CSC `(col_ptr, row_idx)` in the original numbering; `inv` maps
+    /// an original index to its position in the factorisation's order.
+    pub(crate) fn new(
+        sym: &SymbolicSupernodalCholesky<usize>,
+        inv: Option<&[usize]>,
+        col_ptr: &[usize],
+        row_idx: &[usize],
+    ) -> Result<Supernodal, Error> {
+        let n = sym.nrows();
+        let ns = sym.n_supernodes();
+        let mut begin = sym.supernode_begin().to_vec();
+        begin.push(n);
+        if begin.len() != ns + 1 || sym.supernode_end() != &begin[1..] {
+            return Err(mismatch());
+        }
+        let row_ptr = sym.col_ptr_for_row_idx().to_vec();
+        let rows: Vec<u32> = sym.row_idx().iter().map(|&r| r as u32).collect();
+        let val_ptr = sym.col_ptr_for_val().to_vec();
+        let mut owner = vec![0u32; n];
+        for s in 0..ns {
+            owner[begin[s]..begin[s + 1]].fill(s as u32);
+        }
+        let layout = Layout {
+            begin: &begin,
+            row_ptr: &row_ptr,
+            rows: &rows,
+            val_ptr: &val_ptr,
+            owner: &owner,
+        };
+        let updates = layout.updates();
+        let a_dest = layout.a_destinations(inv, col_ptr, row_idx)?;
+        let work = layout.work(&updates);
+        let plan = Planner::new(&layout.parents(), &work).plan();
         let max_rows = (0..ns)
-            .map(|s| ncols(s) + pattern(s).len())
+            .map(|s| layout.ncols(s) + layout.pattern(s).len())
             .max()
             .unwrap_or(0);
-        let max_cols = (0..ns).map(ncols).max().unwrap_or(0);
+        let max_cols = (0..ns).map(|s| layout.ncols(s)).max().unwrap_or(0);
         Ok(Supernodal {
             n,
             begin,
             row_ptr,
             rows,
             val_ptr,
-            upd_ptr,
-            upd,
+            updates,
             a_dest,
             plan,
             max_rows,
@@ -335,101 +380,155 @@ impl Supernodal {
         for (i, &r) in pat.iter().enumerate() {
             ws.g2l[r as usize] = (nc + i) as u32;
         }
-        for u in &self.upd[self.upd_ptr[s]..self.upd_ptr[s + 1]] {
-            let d = u.d as usize;
-            let kd = self.begin[d + 1] - self.begin[d];
-            let pd = &self.rows[self.row_ptr[d]..self.row_ptr[d + 1]];
-            let nrd = kd + pd.len();
-            let at = self.val_ptr[d] - offset;
-            let ld = &head[at..at + nrd * kd];
-            let (start, mid) = (u.start as usize, u.mid as usize);
-            let q = &pd[start..];
-            let mq = q.len();
-            for (i, &r) in q.iter().enumerate() {
-                ws.map[i] = if i < mid {
-                    r - b0 as u32
-                } else {
-                    ws.g2l[r as usize]
-                };
-            }
-            let r0 = kd + start;
-            if mq * mid * kd >= DENSE_UPDATE_WORK {
-                // T = Ld[q, :] * Ld[q_mid, :]^T with faer's kernel, then scattered; columns
-                // in blocks of `TMP_COLS` to bound the scratch.
-                use faer::{Accum, MatMut, MatRef, Par};
-                let ldq = MatRef::from_column_major_slice_with_stride(&ld[r0..], mq, kd, nrd);
-                for j0 in (0..mid).step_by(TMP_COLS) {
-                    let w = TMP_COLS.min(mid - j0);
-                    let rows = ldq.subrows(j0, mq - j0);
-                    let cols = ldq.subrows(j0, w);
-                    let mut t = MatMut::from_column_major_slice_mut(
-                        &mut ws.tmp[..(mq - j0) * w],
-                        mq - j0,
-                        w,
-                    );
-                    faer::linalg::matmul::matmul(
-                        t.as_mut(),
-                        Accum::Replace,
-                        rows,
-                        cols.transpose(),
-                        1.0,
-                        Par::Seq,
-                    );
-                    for jj in 0..w {
-                        let cj = ws.map[j0 + jj] as usize;
-                        let dst = &mut ls[cj * nr..(cj + 1) * nr];
-                        for i in jj..mq - j0 {
-                            dst[ws.map[j0 + i] as usize] -= t[(i, jj)];
-                        }
-                    }
-                }
+        for u in self.updates.row(s) {
+            let src = self.update_source(u, b0, head, offset, ws);
+            if src.mq * src.mid * src.kd >= DENSE_UPDATE_WORK {
+                src.apply_dense(ls, nr, ws);
             } else {
-                let tmp = &mut ws.tmp[..mq];
-                for j in 0..mid {
-                    let tj = &mut tmp[j..];
-                    tj.fill(0.0);
-                    for t in 0..kd {
-                        let col = &ld[t * nrd + r0 + j..t * nrd + r0 + mq];
-                        let c = col[0];
-                        for (x, &y) in tj.iter_mut().zip(col) {
-                            *x += y * c;
-                        }
-                    }
-                    let cj = ws.map[j] as usize;
-                    let dst = &mut ls[cj * nr..(cj + 1) * nr];
-                    for (&x, &m) in tj.iter().zip(&ws.map[j..mq]) {
-                        dst[m as usize] -= x;
-                    }
-                }
+                src.apply_small(ls, nr, ws);
             }
         }
         if nc >= DENSE_BLOCK_COLS {
             return factor_block_dense(ls, nr, nc, &mut ws.stack);
         }
-        // The dense block: column Cholesky of the nr x nc trapezoid.
-        for j in 0..nc {
-            let (left, right) = ls.split_at_mut((j + 1) * nr);
-            let colj = &mut left[j * nr..];
-            let piv = colj[j];
-            if !(piv > 0.0) || !piv.is_finite() {
-                return Err(solver_error("the system is not positive definite"));
-            }
-            let dj = piv.sqrt();
-            colj[j] = dj;
-            let inv = 1.0 / dj;
-            for x in &mut colj[j + 1..] {
-                *x *= inv;
-            }
-            for c in j + 1..nc {
-                let f = colj[c];
-                let dst = &mut right[(c - j - 1) * nr + c..(c - j) * nr];
-                for (x, &y) in dst.iter_mut().zip(&colj[c..]) {
-                    *x -= f * y;
+        factor_block_columns(ls, nr, nc)
+    }
+
+    /// The rows of descendant `u.d`'s block that update the supernode starting at column
+    /// `b0`, their local rows in it left in `ws.map` (`ws.g2l` holds its pattern's). `head`
+    /// holds the values from index `offset` up to that supernode's.
+    #[inline(always)]
+    fn update_source<'a>(
+        &self,
+        u: &Update,
+        b0: usize,
+        head: &'a [f64],
+        offset: usize,
+        ws: &mut Workspace,
+    ) -> UpdateSource<'a> {
+        let d = u.d as usize;
+        let kd = self.begin[d + 1] - self.begin[d];
+        let pd = &self.rows[self.row_ptr[d]..self.row_ptr[d + 1]];
+        let nrd = kd + pd.len();
+        let at = self.val_ptr[d] - offset;
+        let ld = &head[at..at + nrd * kd];
+        let (start, mid) = (u.start as usize, u.mid as usize);
+        let q = &pd[start..];
+        let mq = q.len();
+        for (i, &r) in q.iter().enumerate() {
+            ws.map[i] = if i < mid {
+                r - b0 as u32
+            } else {
+                ws.g2l[r as usize]
+            };
+        }
+        UpdateSource {
+            ld,
+            nrd,
+            kd,
+            r0: kd + start,
+            mq,
+            mid,
+        }
+    }
+}
+
+/// What one update reads of a descendant: `ld`, its `nrd x kd` block (column-major), of
+/// which rows `r0..r0 + mq` update the supernode, the first `mid` of them in its columns.
+struct UpdateSource<'a> {
+    ld: &'a [f64],
+    nrd: usize,
+    kd: usize,
+    r0: usize,
+    mq: usize,
+    mid: usize,
+}
+
+impl UpdateSource<'_> {
+    /// A large update: `T = Ld[q, :] * Ld[q_mid, :]^T` with faer's kernel, then scattered
+    /// into the `nr`-row block `ls` at the rows of `ws.map`; columns in blocks of `TMP_COLS`
+    /// to bound the scratch.
+    #[inline(always)]
+    fn apply_dense(&self, ls: &mut [f64], nr: usize, ws: &mut Workspace) {
+        use faer::{Accum, MatMut, MatRef, Par};
+        let (mq, mid) = (self.mq, self.mid);
+        let ldq =
+            MatRef::from_column_major_slice_with_stride(&self.ld[self.r0..], mq, self.kd, self.nrd);
+        for j0 in (0..mid).step_by(TMP_COLS) {
+            let w = TMP_COLS.min(mid - j0);
+            let rows = ldq.subrows(j0, mq - j0);
+            let cols = ldq.subrows(j0, w);
+            let mut t =
+                MatMut::from_column_major_slice_mut(&mut ws.tmp[..(mq - j0) * w], mq - j0, w);
+            faer::linalg::matmul::matmul(
+                t.as_mut(),
+                Accum::Replace,
+                rows,
+                cols.transpose(),
+                1.0,
+                Par::Seq,
+            );
+            for jj in 0..w {
+                let cj = ws.map[j0 + jj] as usize;
+                let dst = &mut ls[cj * nr..(cj + 1) * nr];
+                for i in jj..mq - j0 {
+                    dst[ws.map[j0 + i] as usize] -= t[(i, jj)];
                 }
             }
         }
-        Ok(())
     }
+
+    /// A small update, by plain loops: column `j` of `T = Ld[q, :] * Ld[q_mid, :]^T` at a
+    /// time, subtracted from the `nr`-row block `ls` at the rows of `ws.map`.
+    #[inline(always)]
+    fn apply_small(&self, ls: &mut [f64], nr: usize, ws: &mut Workspace) {
+        let (ld, nrd, r0, mq) = (self.ld, self.nrd, self.r0, self.mq);
+        let tmp = &mut ws.tmp[..mq];
+        for j in 0..self.mid {
+            let tj = &mut tmp[j..];
+            tj.fill(0.0);
+            for t in 0..self.kd {
+                let col = &ld[t * nrd + r0 + j..t * nrd + r0 + mq];
+                let c = col[0];
+                for (x, &y) in tj.iter_mut().zip(col) {
+                    *x += y * c;
+                }
+            }
+            let cj = ws.map[j] as usize;
+            let dst = &mut ls[cj * nr..(cj + 1) * nr];
+            for (&x, &m) in tj.iter().zip(&ws.map[j..mq]) {
+                dst[m as usize] -= x;
+            }
+        }
+    }
+}
+
+/// The dense block of a narrow supernode: column Cholesky of the `nr x nc` trapezoid `ls`
+/// (column-major).
+#[inline(always)]
+fn factor_block_columns(ls: &mut [f64], nr: usize, nc: usize) -> Result<(), Error> {
+    for j in 0..nc {
+        let (left, right) = ls.split_at_mut((j + 1) * nr);
+        let colj = &mut left[j * nr..];
+        let piv = colj[j];
+        if !(piv > 0.0) || !piv.is_finite() {
+            return Err(solver_error("the system is not positive definite"));
+        }
+        let dj = piv.sqrt();
+        colj[j] = dj;
+        let inv = 1.0 / dj;
+        for x in &mut colj[j + 1..] {
+            *x *= inv;
+        }
+        for c in j + 1..nc {
+            let f = colj[c];
+            let dst = &mut right[(c - j - 1) * nr + c..(c - j) * nr];
+            for (x, &y) in dst.iter_mut().zip(&colj[c..]) {
+                *x -= f * y;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The `nr x nc` trapezoid `ls` (column-major) of a wide supernode: faer's dense Cholesky of
@@ -589,36 +688,56 @@ pub(crate) fn postordered(order: &[usize], col_ptr: &[usize], row_idx: &[usize])
     for (new, &old) in order.iter().enumerate() {
         inv[old] = new;
     }
-    // For each new column k, its neighbours of smaller new index (CSR).
-    let mut start = vec![0usize; n + 1];
-    let inv = &inv;
-    let edges = || {
-        (0..n).flat_map(move |j| {
-            row_idx[col_ptr[j]..col_ptr[j + 1]]
-                .iter()
-                .filter(move |&&i| i != j)
-                .map(move |&i| {
-                    let (a, b) = (inv[i], inv[j]);
-                    (a.max(b), a.min(b))
-                })
-        })
-    };
-    for (k, _) in edges() {
-        start[k + 1] += 1;
+    let parent = elimination_tree(&inv, col_ptr, row_idx);
+    // Children lists in increasing order, then an iterative depth-first postorder.
+    let children: Csr<usize> = Csr::from_pairs(
+        n,
+        parent
+            .iter()
+            .enumerate()
+            .filter(|&(_, &p)| p != NONE)
+            .map(|(k, &p)| (p, k)),
+    );
+    let mut out = Vec::with_capacity(n);
+    // (node, its next child to visit)
+    let mut stack: Vec<(usize, usize)> = Vec::new();
+    for root in (0..n).filter(|&k| parent[k] == NONE) {
+        stack.push((root, 0));
+        while let Some(top) = stack.last_mut() {
+            let (node, next) = *top;
+            if let Some(&c) = children.row(node).get(next) {
+                top.1 += 1;
+                stack.push((c, 0));
+            } else {
+                out.push(order[node]);
+                stack.pop();
+            }
+        }
     }
-    for k in 0..n {
-        start[k + 1] += start[k];
-    }
-    let mut lower = vec![0usize; start[n]];
-    let mut fill = start.clone();
-    for (k, i) in edges() {
-        lower[fill[k]] = i;
-        fill[k] += 1;
-    }
+    out
+}
+
+/// The elimination tree of the matrix (lower-triangle CSC `col_ptr`, `row_idx` in the
+/// original numbering) reordered by `inv` (original -> new): each new column's parent,
+/// `usize::MAX` for roots. Liu's algorithm with path compression.
+fn elimination_tree(inv: &[usize], col_ptr: &[usize], row_idx: &[usize]) -> Vec<usize> {
+    const NONE: usize = usize::MAX;
+    let n = inv.len();
+    // For each new column k, its neighbours of smaller new index.
+    let edges = (0..n).flat_map(move |j| {
+        row_idx[col_ptr[j]..col_ptr[j + 1]]
+            .iter()
+            .filter(move |&&i| i != j)
+            .map(move |&i| {
+                let (a, b) = (inv[i], inv[j]);
+                (a.max(b), a.min(b))
+            })
+    });
+    let lower: Csr<usize> = Csr::from_pairs(n, edges);
     let mut parent = vec![NONE; n];
     let mut ancestor = vec![NONE; n];
     for k in 0..n {
-        for &i in &lower[start[k]..start[k + 1]] {
+        for &i in lower.row(k) {
             let mut r = i;
             while ancestor[r] != NONE && ancestor[r] != k {
                 let next = ancestor[r];
@@ -631,41 +750,7 @@ pub(crate) fn postordered(order: &[usize], col_ptr: &[usize], row_idx: &[usize])
             }
         }
     }
-    // Children lists in increasing order, then an iterative depth-first postorder.
-    let mut child_ptr = vec![0usize; n + 1];
-    for &p in &parent {
-        if p != NONE {
-            child_ptr[p + 1] += 1;
-        }
-    }
-    for k in 0..n {
-        child_ptr[k + 1] += child_ptr[k];
-    }
-    let mut children = vec![0usize; child_ptr[n]];
-    let mut fill = child_ptr.clone();
-    for (k, &p) in parent.iter().enumerate() {
-        if p != NONE {
-            children[fill[p]] = k;
-            fill[p] += 1;
-        }
-    }
-    let mut out = Vec::with_capacity(n);
-    let mut stack: Vec<(usize, usize)> = Vec::new();
-    for root in (0..n).filter(|&k| parent[k] == NONE) {
-        stack.push((root, child_ptr[root]));
-        while let Some(top) = stack.last_mut() {
-            let (node, next) = *top;
-            if next < child_ptr[node + 1] {
-                top.1 += 1;
-                let c = children[next];
-                stack.push((c, child_ptr[c]));
-            } else {
-                out.push(order[node]);
-                stack.pop();
-            }
-        }
-    }
-    out
+    parent
 }
 
 #[cfg(test)]

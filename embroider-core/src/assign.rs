@@ -18,6 +18,7 @@
 //! the problem is solved again, until no sink can improve (warm restarts are not worth their
 //! complexity: the solve is a small part of the time).
 
+use crate::csr::Csr;
 use crate::geom::{BBox, Point, PolylineProjection, closest_on_segment};
 use crate::grid::GridSpec;
 use std::cmp::Ordering;
@@ -148,30 +149,49 @@ impl Scratch {
             now: 0,
         }
     }
+
+    /// Forgets the previous search's entries.
+    fn start_query(&mut self) {
+        self.now = self.now.wrapping_add(1);
+        if self.now == 0 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.now = 1;
+        }
+    }
+
+    /// Puts `entry` (line, distance, closest point) into `best` as its line's entry, when
+    /// that line has none yet or `entry` is closer (or as close on a lower segment).
+    fn offer(
+        &mut self,
+        best: &mut Vec<(usize, f64, PolylineProjection)>,
+        entry: (usize, f64, PolylineProjection),
+    ) {
+        let (l, d, proj) = entry;
+        if self.stamp[l] == self.now {
+            let e = &mut best[self.slot[l] as usize];
+            if d < e.1 || (d == e.1 && proj.segment < e.2.segment) {
+                *e = entry;
+            }
+        } else {
+            self.stamp[l] = self.now;
+            self.slot[l] = best.len() as u32;
+            best.push(entry);
+        }
+    }
 }
 
 /// A uniform grid over the lines' segments.
 struct SegmentIndex {
     spec: GridSpec,
-    start: Vec<u32>,
     /// `(line, segment)` per entry, bucketed by the cell of the segment's midpoint.
-    entries: Vec<(u32, u32)>,
+    entries: Csr<(u32, u32), u32>,
     /// Half the longest segment: no point of a segment is farther from its midpoint.
     half_max: f64,
 }
 
 impl SegmentIndex {
     fn new(lines: &[Vec<Point>], reach: f64) -> SegmentIndex {
-        let bbox = lines
-            .iter()
-            .flatten()
-            .fold(None::<BBox>, |b, p| match b {
-                Some(mut b) => {
-                    b.include(*p);
-                    Some(b)
-                }
-                None => Some(BBox::new(*p, *p)),
-            })
+        let bbox = BBox::from_points(lines.iter().flatten())
             .unwrap_or(BBox::new(Point::origin(), Point::origin()));
         let segs: usize = lines
             .iter()
@@ -189,44 +209,29 @@ impl SegmentIndex {
         let spec = GridSpec::covering(bbox, cell, 1);
         let ncx = spec.nx - 1;
         let ncy = spec.ny - 1;
-        let cells = ncx * ncy;
         let cell_of = |p: Point| {
             let i = (((p.x - spec.origin.x) / cell).max(0.0) as usize).min(ncx - 1);
             let j = (((p.y - spec.origin.y) / cell).max(0.0) as usize).min(ncy - 1);
             j * ncx + i
         };
-        let mut half_max = 0.0f64;
-        let mut start = vec![0u32; cells + 1];
-        for line in lines {
-            if line.len() == 1 {
-                start[cell_of(line[0]) + 1] += 1;
-            }
-            for w in line.windows(2) {
-                start[cell_of(nalgebra::center(&w[0], &w[1])) + 1] += 1;
-                half_max = half_max.max(0.5 * (w[1] - w[0]).norm());
-            }
-        }
-        for c in 0..cells {
-            start[c + 1] += start[c];
-        }
-        let mut fill = start.clone();
-        let mut entries = vec![(0u32, 0u32); start[cells] as usize];
-        for (l, line) in lines.iter().enumerate() {
-            let mut put = |c: usize, s: usize| {
-                entries[fill[c] as usize] = (l as u32, s as u32);
-                fill[c] += 1;
-            };
-            if line.len() == 1 {
-                put(cell_of(line[0]), 0);
-            }
-            for (s, w) in line.windows(2).enumerate() {
-                put(cell_of(nalgebra::center(&w[0], &w[1])), s);
-            }
-        }
+        let half_max = lines
+            .iter()
+            .flat_map(|line| line.windows(2))
+            .fold(0.0f64, |m, w| m.max(0.5 * (w[1] - w[0]).norm()));
+        // A line of one point is one entry, segment 0.
+        let entries = lines.iter().enumerate().flat_map(|(l, line)| {
+            let single = (line.len() == 1).then(|| (cell_of(line[0]), (l as u32, 0)));
+            let segments = line.windows(2).enumerate().map(move |(s, w)| {
+                (
+                    cell_of(nalgebra::center(&w[0], &w[1])),
+                    (l as u32, s as u32),
+                )
+            });
+            single.into_iter().chain(segments)
+        });
         SegmentIndex {
             spec,
-            start,
-            entries,
+            entries: Csr::from_pairs(ncx * ncy, entries),
             half_max,
         }
     }
@@ -240,11 +245,7 @@ impl SegmentIndex {
         reach: f64,
         scratch: &mut Scratch,
     ) -> Candidates {
-        scratch.now = scratch.now.wrapping_add(1);
-        if scratch.now == 0 {
-            scratch.stamp.iter_mut().for_each(|s| *s = 0);
-            scratch.now = 1;
-        }
+        scratch.start_query();
         let ncx = self.spec.nx - 1;
         let ncy = self.spec.ny - 1;
         let h = self.spec.spacing;
@@ -256,60 +257,7 @@ impl SegmentIndex {
         // Whether lines within reach may remain unseen.
         let mut partial = false;
         loop {
-            for j in (cj - ring)..=(cj + ring) {
-                if j < 0 || j >= ncy as i64 {
-                    continue;
-                }
-                let border = j == cj - ring || j == cj + ring;
-                let mut i = ci - ring;
-                while i <= ci + ring {
-                    if i >= 0 && i < ncx as i64 {
-                        let c = j as usize * ncx + i as usize;
-                        for &(l, s) in
-                            &self.entries[self.start[c] as usize..self.start[c + 1] as usize]
-                        {
-                            let (l, s) = (l as usize, s as usize);
-                            let line = &lines[l];
-                            let (a, b) = (line[s], line[(s + 1).min(line.len() - 1)]);
-                            let (t, q) = closest_on_segment(p, a, b);
-                            let d = (p - q).norm();
-                            if scratch.stamp[l] == scratch.now {
-                                let e = &mut best[scratch.slot[l] as usize];
-                                if d < e.1 || (d == e.1 && s < e.2.segment) {
-                                    *e = (
-                                        l,
-                                        d,
-                                        PolylineProjection {
-                                            point: q,
-                                            segment: s,
-                                            t,
-                                            distance: d,
-                                        },
-                                    );
-                                }
-                            } else {
-                                scratch.stamp[l] = scratch.now;
-                                scratch.slot[l] = best.len() as u32;
-                                best.push((
-                                    l,
-                                    d,
-                                    PolylineProjection {
-                                        point: q,
-                                        segment: s,
-                                        t,
-                                        distance: d,
-                                    },
-                                ));
-                            }
-                        }
-                    }
-                    i += if border || i == ci + ring {
-                        1
-                    } else {
-                        2 * ring
-                    };
-                }
-            }
+            self.visit_ring(lines, p, (ci, cj), ring, scratch, &mut best);
             // Segments not met yet have their midpoint at least `ring * h` away.
             let reached = (ring as f64 * h - self.half_max).max(0.0);
             if reached > reach || ring > max_ring {
@@ -328,6 +276,52 @@ impl SegmentIndex {
         // Left-out lines are no closer than the k-th kept one.
         let bound = full.then(|| best.last().map_or(0.0, |e| e.1));
         Candidates { lines: best, bound }
+    }
+
+    /// Offers every segment in the cells of ring `ring` around cell `(ci, cj)` (the cell
+    /// itself for ring 0) to the line's entry in `best`.
+    fn visit_ring(
+        &self,
+        lines: &[Vec<Point>],
+        p: Point,
+        (ci, cj): (i64, i64),
+        ring: i64,
+        scratch: &mut Scratch,
+        best: &mut Vec<(usize, f64, PolylineProjection)>,
+    ) {
+        let ncx = self.spec.nx - 1;
+        let ncy = self.spec.ny - 1;
+        for j in (cj - ring)..=(cj + ring) {
+            if j < 0 || j >= ncy as i64 {
+                continue;
+            }
+            let border = j == cj - ring || j == cj + ring;
+            let mut i = ci - ring;
+            while i <= ci + ring {
+                if i >= 0 && i < ncx as i64 {
+                    let c = j as usize * ncx + i as usize;
+                    for &(l, s) in self.entries.row(c) {
+                        let (l, s) = (l as usize, s as usize);
+                        let line = &lines[l];
+                        let (a, b) = (line[s], line[(s + 1).min(line.len() - 1)]);
+                        let (t, q) = closest_on_segment(p, a, b);
+                        let d = (p - q).norm();
+                        let proj = PolylineProjection {
+                            point: q,
+                            segment: s,
+                            t,
+                            distance: d,
+                        };
+                        scratch.offer(best, (l, d, proj));
+                    }
+                }
+                i += if border || i == ci + ring {
+                    1
+                } else {
+                    2 * ring
+                };
+            }
+        }
     }
 }
 
@@ -365,126 +359,204 @@ pub fn solve_sparse_assignment(
     rows: &[Vec<(usize, f64)>],
     unassigned_cost: f64,
 ) -> SparseAssignment {
-    let n_rows = rows.len();
-    // Columns: the real ones, then one private "unassigned" column per row.
-    let total_cols = n_cols + n_rows;
-    let dummy = |r: usize| n_cols + r;
-    let adj = |r: usize| {
-        rows[r]
-            .iter()
-            .copied()
-            .chain(std::iter::once((dummy(r), unassigned_cost)))
-    };
-    let mut u = vec![0.0f64; n_rows];
-    let mut v = vec![0.0f64; total_cols];
-    let mut row_of_col: Vec<usize> = vec![usize::MAX; total_cols];
-    let mut col_of_row: Vec<usize> = vec![usize::MAX; n_rows];
-    // Greedy start: each row's cheapest option, when still free.
-    for r in 0..n_rows {
-        let (c, cost) = adj(r)
-            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
-            .expect("a row always has its unassigned option");
-        u[r] = cost;
-        if row_of_col[c] == usize::MAX {
-            row_of_col[c] = r;
-            col_of_row[r] = c;
-        }
-    }
-    let mut dist = vec![f64::INFINITY; total_cols];
-    let mut pred = vec![usize::MAX; total_cols];
-    let mut scanned = vec![false; total_cols];
-    let mut touched: Vec<usize> = Vec::new();
-    let mut done: Vec<usize> = Vec::new();
-    let mut heap = BinaryHeap::new();
-    for start in 0..n_rows {
-        if col_of_row[start] != usize::MAX {
+    let mut sp = ShortestPaths::new(n_cols, rows, unassigned_cost);
+    sp.greedy_start();
+    for start in 0..rows.len() {
+        if sp.col_of_row[start] != usize::MAX {
             continue;
         }
-        heap.clear();
-        for (c, cost) in adj(start) {
-            let d = (cost - u[start] - v[c]).max(0.0);
-            if d < dist[c] {
-                if dist[c] == f64::INFINITY {
-                    touched.push(c);
-                }
-                dist[c] = d;
-                pred[c] = start;
-                heap.push(HeapItem(d, c));
+        let (delta, free) = sp.shortest_path(start);
+        sp.update_potentials(start, delta);
+        sp.augment(start, free);
+        sp.reset();
+    }
+    sp.finish()
+}
+
+/// Each row's options: its `(column, cost)` pairs, then its private "unassigned" column
+/// (`n_cols + row`) at `unassigned_cost`.
+#[derive(Clone, Copy)]
+struct Options<'a> {
+    rows: &'a [Vec<(usize, f64)>],
+    n_cols: usize,
+    unassigned_cost: f64,
+}
+
+impl<'a> Options<'a> {
+    fn of(self, r: usize) -> impl Iterator<Item = (usize, f64)> + 'a {
+        self.rows[r]
+            .iter()
+            .copied()
+            .chain(std::iter::once((self.n_cols + r, self.unassigned_cost)))
+    }
+}
+
+/// The successive shortest paths: the dual potentials `u` (rows) and `v` (columns), the
+/// matching, and the scratch of one Dijkstra search (reset after each).
+struct ShortestPaths<'a> {
+    options: Options<'a>,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    row_of_col: Vec<usize>,
+    col_of_row: Vec<usize>,
+    dist: Vec<f64>,
+    pred: Vec<usize>,
+    scanned: Vec<bool>,
+    /// Columns whose `dist` was set, and those scanned, in this search.
+    touched: Vec<usize>,
+    done: Vec<usize>,
+    heap: BinaryHeap<HeapItem>,
+}
+
+impl<'a> ShortestPaths<'a> {
+    fn new(n_cols: usize, rows: &'a [Vec<(usize, f64)>], unassigned_cost: f64) -> Self {
+        let n_rows = rows.len();
+        // Columns: the real ones, then one private "unassigned" column per row.
+        let total_cols = n_cols + n_rows;
+        ShortestPaths {
+            options: Options {
+                rows,
+                n_cols,
+                unassigned_cost,
+            },
+            u: vec![0.0f64; n_rows],
+            v: vec![0.0f64; total_cols],
+            row_of_col: vec![usize::MAX; total_cols],
+            col_of_row: vec![usize::MAX; n_rows],
+            dist: vec![f64::INFINITY; total_cols],
+            pred: vec![usize::MAX; total_cols],
+            scanned: vec![false; total_cols],
+            touched: Vec::new(),
+            done: Vec::new(),
+            heap: BinaryHeap::new(),
+        }
+    }
+
+    /// Greedy start: each row's cheapest option, when still free.
+    fn greedy_start(&mut self) {
+        for r in 0..self.u.len() {
+            let (c, cost) = self
+                .options
+                .of(r)
+                .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+                .expect("a row always has its unassigned option");
+            self.u[r] = cost;
+            if self.row_of_col[c] == usize::MAX {
+                self.row_of_col[c] = r;
+                self.col_of_row[r] = c;
             }
         }
-        let (delta, free) = loop {
-            let HeapItem(d, c) = heap
+    }
+
+    /// Dijkstra on reduced costs from the free row `start` to the first free column:
+    /// its distance and the column.
+    fn shortest_path(&mut self, start: usize) -> (f64, usize) {
+        self.heap.clear();
+        self.relax(start, None);
+        loop {
+            let HeapItem(d, c) = self
+                .heap
                 .pop()
                 .expect("the start row's unassigned column is always reachable");
-            if scanned[c] || d > dist[c] {
+            if self.scanned[c] || d > self.dist[c] {
                 continue;
             }
-            if row_of_col[c] == usize::MAX {
-                break (d, c);
+            if self.row_of_col[c] == usize::MAX {
+                return (d, c);
             }
-            scanned[c] = true;
-            done.push(c);
-            let r = row_of_col[c];
-            for (c2, cost) in adj(r) {
-                if scanned[c2] {
-                    continue;
-                }
-                let nd = d + (cost - u[r] - v[c2]).max(0.0);
-                if nd < dist[c2] {
-                    if dist[c2] == f64::INFINITY {
-                        touched.push(c2);
-                    }
-                    dist[c2] = nd;
-                    pred[c2] = r;
-                    heap.push(HeapItem(nd, c2));
-                }
-            }
-        };
-        // Potentials: keeps every reduced cost non-negative and the new path tight.
-        u[start] += delta;
-        for &c in &done {
-            let r = row_of_col[c];
-            u[r] += delta - dist[c];
-            v[c] -= delta - dist[c];
+            self.scanned[c] = true;
+            self.done.push(c);
+            self.relax(self.row_of_col[c], Some(d));
         }
-        // Augment.
+    }
+
+    /// Offers the unscanned options of row `r`, reached at distance `d` (`None` for the
+    /// start row), to the search.
+    fn relax(&mut self, r: usize, d: Option<f64>) {
+        for (c, cost) in self.options.of(r) {
+            if self.scanned[c] {
+                continue;
+            }
+            let reduced = (cost - self.u[r] - self.v[c]).max(0.0);
+            let nd = match d {
+                Some(d) => d + reduced,
+                None => reduced,
+            };
+            if nd < self.dist[c] {
+                if self.dist[c] == f64::INFINITY {
+                    self.touched.push(c);
+                }
+                self.dist[c] = nd;
+                self.pred[c] = r;
+                self.heap.push(HeapItem(nd, c));
+            }
+        }
+    }
+
+    /// Potentials after a search of length `delta`: keeps every reduced cost non-negative
+    /// and the new path tight.
+    fn update_potentials(&mut self, start: usize, delta: f64) {
+        self.u[start] += delta;
+        for &c in &self.done {
+            let r = self.row_of_col[c];
+            self.u[r] += delta - self.dist[c];
+            self.v[c] -= delta - self.dist[c];
+        }
+    }
+
+    /// Flips the matching along the path from `start` to the free column `free`.
+    fn augment(&mut self, start: usize, free: usize) {
         let mut c = free;
         loop {
-            let r = pred[c];
-            let prev = col_of_row[r];
-            row_of_col[c] = r;
-            col_of_row[r] = c;
+            let r = self.pred[c];
+            let prev = self.col_of_row[r];
+            self.row_of_col[c] = r;
+            self.col_of_row[r] = c;
             if r == start {
                 break;
             }
             c = prev;
         }
-        for &c in &touched {
-            dist[c] = f64::INFINITY;
-            pred[c] = usize::MAX;
-            scanned[c] = false;
-        }
-        touched.clear();
-        done.clear();
     }
-    let mut cost = 0.0;
-    let col_of_row: Vec<Option<usize>> = col_of_row
-        .iter()
-        .enumerate()
-        .map(|(r, &c)| {
-            if c >= n_cols {
-                cost += unassigned_cost;
-                None
-            } else {
-                cost += rows[r].iter().find(|e| e.0 == c).map_or(0.0, |e| e.1);
-                Some(c)
-            }
-        })
-        .collect();
-    SparseAssignment {
-        col_of_row,
-        row_potential: u,
-        cost,
+
+    /// Clears the search's scratch for the next one.
+    fn reset(&mut self) {
+        for &c in &self.touched {
+            self.dist[c] = f64::INFINITY;
+            self.pred[c] = usize::MAX;
+            self.scanned[c] = false;
+        }
+        self.touched.clear();
+        self.done.clear();
+    }
+
+    /// The assignment and its objective.
+    fn finish(self) -> SparseAssignment {
+        let Options {
+            rows,
+            n_cols,
+            unassigned_cost,
+        } = self.options;
+        let mut cost = 0.0;
+        let col_of_row: Vec<Option<usize>> = self
+            .col_of_row
+            .iter()
+            .enumerate()
+            .map(|(r, &c)| {
+                if c >= n_cols {
+                    cost += unassigned_cost;
+                    None
+                } else {
+                    cost += rows[r].iter().find(|e| e.0 == c).map_or(0.0, |e| e.1);
+                    Some(c)
+                }
+            })
+            .collect();
+        SparseAssignment {
+            col_of_row,
+            row_potential: self.u,
+            cost,
+        }
     }
 }
 

@@ -61,116 +61,10 @@ impl Divergence {
             });
         }
         let spec = GridSpec::covering(b, spacing, 1);
-        let (nx, ny) = (spec.nx, spec.ny);
-        let h = spacing;
-
-        // Dual cells touched by the outline need their inside share measured; the others
-        // are wholly inside or wholly outside, as their node is.
-        let dual = GridSpec {
-            origin: pt(spec.origin.x - 0.5 * h, spec.origin.y - 0.5 * h),
-            spacing: h,
-            nx: nx + 1,
-            ny: ny + 1,
-        };
-        let mut boundary = vec![false; nx * ny];
-        for (a, b) in region.edges() {
-            dual.cells_on_segment(a, b, |i, j| boundary[j * nx + i] = true);
-        }
-        let mut weight = vec![0.0; nx * ny];
-        let mut inside = vec![false; nx * ny];
-        for j in 0..ny {
-            for i in 0..nx {
-                let k = j * nx + i;
-                let p = spec.node(i, j);
-                inside[k] = region.contains(p);
-                weight[k] = if boundary[k] {
-                    let mut hits = 0;
-                    for sj in 0..SUB {
-                        for si in 0..SUB {
-                            let q = pt(
-                                p.x + h * ((si as f64 + 0.5) / SUB as f64 - 0.5),
-                                p.y + h * ((sj as f64 + 0.5) / SUB as f64 - 0.5),
-                            );
-                            hits += usize::from(region.contains(q));
-                        }
-                    }
-                    hits as f64 / (SUB * SUB) as f64
-                } else if inside[k] {
-                    1.0
-                } else {
-                    0.0
-                };
-            }
-        }
-
-        let mut z = vec![[f64::NAN; 2]; nx * ny];
-        for (k, zk) in z.iter_mut().enumerate() {
-            if inside[k] {
-                let p = spec.node(k % nx, k / nx);
-                if let (Some(v), Some(a)) = (direction.direction(p), density.density(p))
-                    && a.is_finite()
-                {
-                    *zk = [a * v.x, a * v.y];
-                }
-            }
-        }
-
-        let has = |k: usize| !z[k][0].is_nan();
-        let mut div = vec![0.0; nx * ny];
-        for j in 0..ny {
-            for i in 0..nx {
-                let k = j * nx + i;
-                if !has(k) {
-                    continue;
-                }
-                let dx = derivative(
-                    (i > 0 && has(k - 1)).then(|| z[k - 1][0]),
-                    z[k][0],
-                    (i + 1 < nx && has(k + 1)).then(|| z[k + 1][0]),
-                    h,
-                );
-                let dy = derivative(
-                    (j > 0 && has(k - nx)).then(|| z[k - nx][1]),
-                    z[k][1],
-                    (j + 1 < ny && has(k + nx)).then(|| z[k + nx][1]),
-                    h,
-                );
-                div[k] = dx + dy;
-            }
-        }
-        // Dual cells that reach into the region but whose node has no value (outside, or
-        // where a field is undefined) take the mean of their neighbours with values, so the
-        // integral covers the region's border band.
-        let snapshot = div.clone();
-        for j in 0..ny {
-            for i in 0..nx {
-                let k = j * nx + i;
-                if weight[k] == 0.0 || has(k) {
-                    continue;
-                }
-                let (mut acc, mut cnt) = (0.0, 0);
-                for (di, dj) in [
-                    (-1i64, 0i64),
-                    (1, 0),
-                    (0, -1),
-                    (0, 1),
-                    (-1, -1),
-                    (1, -1),
-                    (-1, 1),
-                    (1, 1),
-                ] {
-                    let (a, b) = (i as i64 + di, j as i64 + dj);
-                    if a >= 0 && b >= 0 && (a as usize) < nx && (b as usize) < ny {
-                        let q = b as usize * nx + a as usize;
-                        if has(q) {
-                            acc += snapshot[q];
-                            cnt += 1;
-                        }
-                    }
-                }
-                div[k] = if cnt > 0 { acc / cnt as f64 } else { 0.0 };
-            }
-        }
+        let (inside, weight) = inside_shares(region, &spec);
+        let z = sample_z(&spec, &inside, direction, density);
+        let mut div = differences(&spec, &z);
+        fill_border_band(&spec, &z, &weight, &mut div);
         Ok(Divergence {
             spec,
             z,
@@ -226,6 +120,146 @@ impl Divergence {
             .round()
             .clamp(0.0, (s.ny - 1) as f64) as usize;
         s.index(i, j)
+    }
+}
+
+/// Per node, whether it lies inside the region, and the share of its dual cell inside.
+fn inside_shares(region: &Region, spec: &GridSpec) -> (Vec<bool>, Vec<f64>) {
+    let (nx, ny) = (spec.nx, spec.ny);
+    let h = spec.spacing;
+    // Dual cells touched by the outline need their inside share measured; the others
+    // are wholly inside or wholly outside, as their node is.
+    let dual = GridSpec {
+        origin: pt(spec.origin.x - 0.5 * h, spec.origin.y - 0.5 * h),
+        spacing: h,
+        nx: nx + 1,
+        ny: ny + 1,
+    };
+    let mut boundary = vec![false; nx * ny];
+    for (a, b) in region.edges() {
+        dual.cells_on_segment(a, b, |i, j| boundary[j * nx + i] = true);
+    }
+    let mut weight = vec![0.0; nx * ny];
+    let mut inside = vec![false; nx * ny];
+    for j in 0..ny {
+        for i in 0..nx {
+            let k = j * nx + i;
+            let p = spec.node(i, j);
+            inside[k] = region.contains(p);
+            weight[k] = if boundary[k] {
+                subsampled_share(region, p, h)
+            } else if inside[k] {
+                1.0
+            } else {
+                0.0
+            };
+        }
+    }
+    (inside, weight)
+}
+
+/// The share of the `h` square centred on `p` inside the region, on `SUB x SUB` samples.
+fn subsampled_share(region: &Region, p: Point, h: f64) -> f64 {
+    let mut hits = 0;
+    for sj in 0..SUB {
+        for si in 0..SUB {
+            let q = pt(
+                p.x + h * ((si as f64 + 0.5) / SUB as f64 - 0.5),
+                p.y + h * ((sj as f64 + 0.5) / SUB as f64 - 0.5),
+            );
+            hits += usize::from(region.contains(q));
+        }
+    }
+    hits as f64 / (SUB * SUB) as f64
+}
+
+/// `Z = alpha v` at the nodes inside the region where both fields are defined (and `alpha`
+/// finite); NaN elsewhere.
+fn sample_z<V, A>(spec: &GridSpec, inside: &[bool], direction: &V, density: &A) -> Vec<[f64; 2]>
+where
+    V: DirectionField + ?Sized,
+    A: DensityField + ?Sized,
+{
+    let nx = spec.nx;
+    let mut z = vec![[f64::NAN; 2]; spec.nx * spec.ny];
+    for (k, zk) in z.iter_mut().enumerate() {
+        if inside[k] {
+            let p = spec.node(k % nx, k / nx);
+            if let (Some(v), Some(a)) = (direction.direction(p), density.density(p))
+                && a.is_finite()
+            {
+                *zk = [a * v.x, a * v.y];
+            }
+        }
+    }
+    z
+}
+
+/// `div Z` at the nodes with a value, by [`derivative`] along each axis; 0 elsewhere.
+fn differences(spec: &GridSpec, z: &[[f64; 2]]) -> Vec<f64> {
+    let (nx, ny) = (spec.nx, spec.ny);
+    let h = spec.spacing;
+    let has = |k: usize| !z[k][0].is_nan();
+    let mut div = vec![0.0; nx * ny];
+    for j in 0..ny {
+        for i in 0..nx {
+            let k = j * nx + i;
+            if !has(k) {
+                continue;
+            }
+            let dx = derivative(
+                (i > 0 && has(k - 1)).then(|| z[k - 1][0]),
+                z[k][0],
+                (i + 1 < nx && has(k + 1)).then(|| z[k + 1][0]),
+                h,
+            );
+            let dy = derivative(
+                (j > 0 && has(k - nx)).then(|| z[k - nx][1]),
+                z[k][1],
+                (j + 1 < ny && has(k + nx)).then(|| z[k + nx][1]),
+                h,
+            );
+            div[k] = dx + dy;
+        }
+    }
+    div
+}
+
+/// Dual cells that reach into the region but whose node has no value (outside, or where a
+/// field is undefined) take the mean of their neighbours with values, so the integral
+/// covers the region's border band.
+fn fill_border_band(spec: &GridSpec, z: &[[f64; 2]], weight: &[f64], div: &mut [f64]) {
+    let (nx, ny) = (spec.nx, spec.ny);
+    let has = |k: usize| !z[k][0].is_nan();
+    let snapshot = div.to_vec();
+    for j in 0..ny {
+        for i in 0..nx {
+            let k = j * nx + i;
+            if weight[k] == 0.0 || has(k) {
+                continue;
+            }
+            let (mut acc, mut cnt) = (0.0, 0);
+            for (di, dj) in [
+                (-1i64, 0i64),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (1, -1),
+                (-1, 1),
+                (1, 1),
+            ] {
+                let (a, b) = (i as i64 + di, j as i64 + dj);
+                if a >= 0 && b >= 0 && (a as usize) < nx && (b as usize) < ny {
+                    let q = b as usize * nx + a as usize;
+                    if has(q) {
+                        acc += snapshot[q];
+                        cnt += 1;
+                    }
+                }
+            }
+            div[k] = if cnt > 0 { acc / cnt as f64 } else { 0.0 };
+        }
     }
 }
 

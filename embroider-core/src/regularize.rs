@@ -219,6 +219,19 @@ enum Dof {
 /// slider move costs one numeric refactorisation and a solve.
 #[derive(Debug)]
 pub struct Regularizer {
+    model: Model,
+    /// The unweighted normal equations per term, over the solver's stored values.
+    term_values: [Vec<f64>; 4],
+    solver: SpdSolver,
+    weights: Weights,
+    /// The energy terms of the unmoved lines.
+    rest_terms: Energy,
+}
+
+/// The resampled lines and the energy of Eq. (2) written on them: everything of the
+/// regulariser but the weights and the factorisation.
+#[derive(Debug)]
+struct Model {
     params: RegularizeParams,
     rest: Vec<Vec<Point>>,
     flat: Vec<Point>,
@@ -229,14 +242,8 @@ pub struct Regularizer {
     coeffs: Vec<(u32, f64)>,
     /// Rows per term: den, dir, stretch, reg.
     rows: [Vec<Row>; 4],
-    /// The unweighted normal equations per term, over the solver's stored values.
-    term_values: [Vec<f64>; 4],
     rhs: [Vec<f64>; 4],
-    solver: SpdSolver,
-    weights: Weights,
     region: Region,
-    /// The energy terms of the unmoved lines.
-    rest_terms: Energy,
 }
 
 impl Regularizer {
@@ -255,7 +262,6 @@ impl Regularizer {
     {
         params.validate()?;
         let l = params.spacing();
-        let b = params.thread_width_mm;
         let rest: Vec<Vec<Point>> = lines
             .iter()
             .filter(|line| line.len() >= 2)
@@ -263,77 +269,153 @@ impl Regularizer {
             .collect();
         let tri = triangulate_lines(&rest, 1e-6 * l)?;
         let flat: Vec<Point> = rest.iter().flatten().copied().collect();
+        let density_edges = density_edges(region, &tri, &flat, direction, density, params);
+        let mut model = Model::new(region, rest, flat, tri, density_edges, params);
+        let (raw, term_of_entry) = model.assemble();
+        let coords = model.unknown_coords();
+        // The factorisation and the unmoved lines' energy, which needs none of it, on two
+        // threads.
+        let (factored, rest_terms) = rayon::join(
+            || factor(&raw, &term_of_entry, &coords, &params.weights),
+            || weighed(&params.weights, model.terms(&model.flat)),
+        );
+        let (solver, term_values) = factored?;
+        Ok(Regularizer {
+            model,
+            term_values,
+            solver,
+            weights: params.weights,
+            rest_terms,
+        })
+    }
 
-        // Density edges D: across the flow, not spanning gaps, midpoint inside the region.
-        let mut density_edges = Vec::new();
-        for &(a, bb) in &tri.cross_edges {
-            let (pa, pb) = (flat[a as usize], flat[bb as usize]);
-            let m = nalgebra::center(&pa, &pb);
-            if !region.contains(m) {
-                continue;
+    /// Non-zeros in the Cholesky factor.
+    pub fn factor_nnz(&self) -> usize {
+        self.solver.factor_nnz()
+    }
+
+    /// Number of unknowns of the linear system.
+    pub fn unknowns(&self) -> usize {
+        self.model.n_unknowns
+    }
+
+    /// The triangulation of the resampled lines.
+    pub fn triangulation(&self) -> &LineTriangulation {
+        &self.model.tri
+    }
+
+    /// The density edges `D` kept.
+    pub fn density_edges(&self) -> &[DensityEdge] {
+        &self.model.density_edges
+    }
+
+    /// The resampled, unmoved lines.
+    pub fn rest_lines(&self) -> &[Vec<Point>] {
+        &self.model.rest
+    }
+
+    /// Solves with the weights given at construction (or the last `set_weights`).
+    pub fn solve(&self) -> Regularized {
+        let (pos, clipped) = self.displaced(true);
+        // The unmoved lines' terms were computed once; only the weighting changes.
+        let before = self.weigh(self.rest_terms);
+        let after = self.energy(&pos);
+        let kept_input = after.total > before.total;
+        let final_pos = if kept_input { &self.model.flat } else { &pos };
+        let offsets = &self.model.tri.offsets;
+        let lines = (0..self.model.rest.len())
+            .map(|l| final_pos[offsets[l]..offsets[l + 1]].to_vec())
+            .collect();
+        Regularized {
+            lines,
+            before,
+            after: if kept_input { before } else { after },
+            clipped,
+            kept_input,
+        }
+    }
+
+    /// The exact minimiser of Eq. (2) for the current weights, before anything is moved
+    /// back into the region (flat, line by line as [`Regularizer::rest_lines`]): what
+    /// [`Regularizer::solve`] clips. For tests and diagnostics; [`Regularizer::energy`]
+    /// evaluates it.
+    pub fn minimiser(&self) -> Vec<Point> {
+        self.displaced(false).0
+    }
+
+    /// The rest vertices moved by one linear solve; with `clip`, ends on the outline are
+    /// put back onto it and vertices pushed outside onto the closest outline point
+    /// (counted).
+    fn displaced(&self, clip: bool) -> (Vec<Point>, usize) {
+        let m = &self.model;
+        let ws = [
+            self.weights.den,
+            self.weights.dir,
+            self.weights.stretch,
+            self.weights.reg,
+        ];
+        let mut b = vec![0.0; m.n_unknowns];
+        for (w, rhs) in ws.iter().zip(&m.rhs) {
+            for (bi, r) in b.iter_mut().zip(rhs) {
+                *bi += w * r;
             }
-            let (Some(v), Some(alpha)) = (direction.direction(m), density.density(m)) else {
-                continue;
+        }
+        let x = self.solver.solve(&b);
+        let mut pos = m.flat.clone();
+        let mut clipped = 0;
+        for (v, p) in pos.iter_mut().enumerate() {
+            let on_outline = matches!(m.dofs[v], Dof::Along(_, _, true));
+            *p += match m.dofs[v] {
+                Dof::Free(u) => Vector::new(x[u as usize], x[u as usize + 1]),
+                Dof::Along(u, t, _) => t * x[u as usize],
             };
-            if !(alpha > 1e-9) || !alpha.is_finite() {
+            if !clip {
                 continue;
             }
-            let d = pb - pa;
-            let len = d.norm();
-            let mut vp = perp(v);
-            let proj = d.dot(&vp);
-            if proj.abs() < params.min_across * len || len > params.max_gap / alpha {
-                continue;
-            }
-            if proj < 0.0 {
-                vp = -vp;
-            }
-            density_edges.push(DensityEdge {
-                a,
-                b: bb,
-                alpha,
-                vperp: vp,
-            });
-        }
-
-        // Unknowns.
-        let tol = 1e-6 * (1.0 + l);
-        let mut dofs = Vec::with_capacity(flat.len());
-        let mut n = 0u32;
-        for line in &rest {
-            for k in 0..line.len() {
-                let p = line[k];
-                let end = k == 0 || k + 1 == line.len();
-                let on = end && {
-                    let c = region.closest_point(p);
-                    c.distance <= tol
-                };
-                if on {
-                    let c = region.closest_point(p);
-                    let (ea, eb) = region.edge(c.edge);
-                    dofs.push(Dof::Along(n, (eb - ea).normalize(), true));
-                    n += 1;
-                } else if params.across_only {
-                    // The normal of the line at the vertex: of the mean of its two edges.
-                    let prev = line[k.saturating_sub(1)];
-                    let next = line[(k + 1).min(line.len() - 1)];
-                    let t = next - prev;
-                    let normal = if t.norm() > 0.0 {
-                        perp(t.normalize())
-                    } else {
-                        Vector::new(0.0, 1.0)
-                    };
-                    dofs.push(Dof::Along(n, normal, false));
-                    n += 1;
-                } else {
-                    dofs.push(Dof::Free(n));
-                    n += 2;
-                }
+            if on_outline {
+                *p = m.region.closest_point(*p).point;
+            } else if !m.region.contains(*p) {
+                *p = m.region.closest_point(*p).point;
+                clipped += 1;
             }
         }
-        let n_unknowns = n as usize;
+        (pos, clipped)
+    }
 
-        let mut me = Regularizer {
+    /// New weights, same sparsity: a numeric refactorisation only (the slider).
+    pub fn set_weights(&mut self, weights: &Weights) -> Result<(), Error> {
+        weights.validate()?;
+        self.solver
+            .refactor_values(&weighted_sum(weights, &self.term_values))?;
+        self.weights = *weights;
+        Ok(())
+    }
+
+    /// The energy of Eq. (2) for vertex positions `pos` (flat, same layout as the rest lines),
+    /// with the current weights.
+    pub fn energy(&self, pos: &[Point]) -> Energy {
+        self.weigh(self.model.terms(pos))
+    }
+
+    /// `e` with its total recomputed for the current weights.
+    fn weigh(&self, e: Energy) -> Energy {
+        weighed(&self.weights, e)
+    }
+}
+
+impl Model {
+    /// The unknowns and the rows of Eq. (2) on the resampled lines `rest` (`flat`, their
+    /// vertices line by line), their triangulation and density edges.
+    fn new(
+        region: &Region,
+        rest: Vec<Vec<Point>>,
+        flat: Vec<Point>,
+        tri: LineTriangulation,
+        density_edges: Vec<DensityEdge>,
+        params: &RegularizeParams,
+    ) -> Model {
+        let (dofs, n_unknowns) = vertex_dofs(region, &rest, params);
+        let mut model = Model {
             params: params.clone(),
             rest,
             flat,
@@ -343,54 +425,11 @@ impl Regularizer {
             n_unknowns,
             coeffs: Vec::new(),
             rows: Default::default(),
-            term_values: Default::default(),
             rhs: Default::default(),
-            solver: SpdSolver::new(&{
-                let mut i = SymmetricBuilder::new(1);
-                i.add(0, 0, 1.0);
-                i
-            })?,
-            weights: params.weights,
             region: region.clone(),
-            rest_terms: Energy::default(),
         };
-        me.build_rows(b, l);
-        let (raw, term_of_entry) = me.assemble();
-        // Nested dissection on the vertex positions rather than faer's AMD: measured, it
-        // leaves more fill at 20k vertices but less work from 80k on, and its balanced
-        // elimination tree is what lets the numeric phase use both cores (docs/benchmarks.md).
-        let mut coords = vec![Point::origin(); me.n_unknowns];
-        for (v, d) in me.dofs.iter().enumerate() {
-            match *d {
-                Dof::Free(u) => {
-                    coords[u as usize] = me.flat[v];
-                    coords[u as usize + 1] = me.flat[v];
-                }
-                Dof::Along(u, _, _) => coords[u as usize] = me.flat[v],
-            }
-        }
-        // Symbolic phase on the pattern; the values are summed per term over the solver's
-        // stored entries, and the first factorisation is the same weighted sum as a slider
-        // move (no weighted copy of the assembled triplets). The unmoved lines' energy needs
-        // none of it and is computed meanwhile on the other thread.
-        let factor = || -> Result<(SpdSolver, [Vec<f64>; 4]), Error> {
-            let order = nested_dissection(&coords, &adjacency(&raw));
-            let mut solver = SpdSolver::analyse(&raw, Some(&order))?;
-            let slots = solver.slots();
-            let mut term_values: [Vec<f64>; 4] = Default::default();
-            for tv in term_values.iter_mut() {
-                *tv = vec![0.0; solver.stored_len()];
-            }
-            for (k, v) in raw.values().enumerate() {
-                term_values[term_of_entry[k] as usize][slots[k]] += v;
-            }
-            solver.refactor_values(&weighted_sum(&params.weights, &term_values))?;
-            Ok((solver, term_values))
-        };
-        let (factored, rest_terms) = rayon::join(factor, || me.energy(&me.flat));
-        (me.solver, me.term_values) = factored?;
-        me.rest_terms = rest_terms;
-        Ok(me)
+        model.build_rows(params.thread_width_mm, params.spacing());
+        model
     }
 
     /// Pushes a row `(sum over (vertex, vector) of vector . d_vertex) - c`.
@@ -479,109 +518,24 @@ impl Regularizer {
         (raw, term_of_entry)
     }
 
-    /// Non-zeros in the Cholesky factor.
-    pub fn factor_nnz(&self) -> usize {
-        self.solver.factor_nnz()
-    }
-
-    /// Number of unknowns of the linear system.
-    pub fn unknowns(&self) -> usize {
-        self.n_unknowns
-    }
-
-    /// The triangulation of the resampled lines.
-    pub fn triangulation(&self) -> &LineTriangulation {
-        &self.tri
-    }
-
-    /// The density edges `D` kept.
-    pub fn density_edges(&self) -> &[DensityEdge] {
-        &self.density_edges
-    }
-
-    /// The resampled, unmoved lines.
-    pub fn rest_lines(&self) -> &[Vec<Point>] {
-        &self.rest
-    }
-
-    /// Solves with the weights given at construction (or the last `set_weights`).
-    pub fn solve(&self) -> Regularized {
-        let (pos, clipped) = self.displaced(true);
-        // The unmoved lines' terms were computed once; only the weighting changes.
-        let before = self.weigh(self.rest_terms);
-        let after = self.energy(&pos);
-        let kept_input = after.total > before.total;
-        let final_pos = if kept_input { &self.flat } else { &pos };
-        let lines = (0..self.rest.len())
-            .map(|l| final_pos[self.tri.offsets[l]..self.tri.offsets[l + 1]].to_vec())
-            .collect();
-        Regularized {
-            lines,
-            before,
-            after: if kept_input { before } else { after },
-            clipped,
-            kept_input,
-        }
-    }
-
-    /// The exact minimiser of Eq. (2) for the current weights, before anything is moved
-    /// back into the region (flat, line by line as [`Regularizer::rest_lines`]): what
-    /// [`Regularizer::solve`] clips. For tests and diagnostics; [`Regularizer::energy`]
-    /// evaluates it.
-    pub fn minimiser(&self) -> Vec<Point> {
-        self.displaced(false).0
-    }
-
-    /// The rest vertices moved by one linear solve; with `clip`, ends on the outline are
-    /// put back onto it and vertices pushed outside onto the closest outline point
-    /// (counted).
-    fn displaced(&self, clip: bool) -> (Vec<Point>, usize) {
-        let ws = [
-            self.weights.den,
-            self.weights.dir,
-            self.weights.stretch,
-            self.weights.reg,
-        ];
-        let mut b = vec![0.0; self.n_unknowns];
-        for (w, rhs) in ws.iter().zip(&self.rhs) {
-            for (bi, r) in b.iter_mut().zip(rhs) {
-                *bi += w * r;
+    /// The rest position of each unknown's vertex, for the nested dissection.
+    fn unknown_coords(&self) -> Vec<Point> {
+        let mut coords = vec![Point::origin(); self.n_unknowns];
+        for (v, d) in self.dofs.iter().enumerate() {
+            match *d {
+                Dof::Free(u) => {
+                    coords[u as usize] = self.flat[v];
+                    coords[u as usize + 1] = self.flat[v];
+                }
+                Dof::Along(u, _, _) => coords[u as usize] = self.flat[v],
             }
         }
-        let x = self.solver.solve(&b);
-        let mut pos = self.flat.clone();
-        let mut clipped = 0;
-        for (v, p) in pos.iter_mut().enumerate() {
-            let on_outline = matches!(self.dofs[v], Dof::Along(_, _, true));
-            *p += match self.dofs[v] {
-                Dof::Free(u) => Vector::new(x[u as usize], x[u as usize + 1]),
-                Dof::Along(u, t, _) => t * x[u as usize],
-            };
-            if !clip {
-                continue;
-            }
-            if on_outline {
-                *p = self.region.closest_point(*p).point;
-            } else if !self.region.contains(*p) {
-                *p = self.region.closest_point(*p).point;
-                clipped += 1;
-            }
-        }
-        (pos, clipped)
+        coords
     }
 
-    /// New weights, same sparsity: a numeric refactorisation only (the slider).
-    pub fn set_weights(&mut self, weights: &Weights) -> Result<(), Error> {
-        weights.validate()?;
-        self.solver
-            .refactor_values(&weighted_sum(weights, &self.term_values))?;
-        self.weights = *weights;
-        Ok(())
-    }
-
-    /// The energy of Eq. (2) for vertex positions `pos` (flat, same layout as the rest lines),
-    /// with the current weights.
-    pub fn energy(&self, pos: &[Point]) -> Energy {
+    /// The terms of Eq. (2) for vertex positions `pos` (flat, same layout as the rest
+    /// lines), unweighted (`total` left at 0).
+    fn terms(&self, pos: &[Point]) -> Energy {
         let b = self.params.thread_width_mm;
         let l = self.params.spacing();
         let theta0 = self.params.direction_unit_rad;
@@ -601,15 +555,135 @@ impl Regularizer {
         for v in 0..pos.len() {
             e.reg += d(v).norm_squared() / (b * b);
         }
-        self.weigh(e)
-    }
-
-    /// `e` with its total recomputed for the current weights.
-    fn weigh(&self, mut e: Energy) -> Energy {
-        let w = &self.weights;
-        e.total = w.den * e.den + w.dir * e.dir + w.stretch * e.stretch + w.reg * e.reg;
         e
     }
+}
+
+/// Density edges D (section 3.4): the cross edges of the triangulation that run across the
+/// flow, do not span a gap, and have their midpoint inside the region.
+fn density_edges<V, A>(
+    region: &Region,
+    tri: &LineTriangulation,
+    flat: &[Point],
+    direction: &V,
+    density: &A,
+    params: &RegularizeParams,
+) -> Vec<DensityEdge>
+where
+    V: DirectionField + ?Sized,
+    A: DensityField + ?Sized,
+{
+    let mut density_edges = Vec::new();
+    for &(a, bb) in &tri.cross_edges {
+        let (pa, pb) = (flat[a as usize], flat[bb as usize]);
+        let m = nalgebra::center(&pa, &pb);
+        if !region.contains(m) {
+            continue;
+        }
+        let (Some(v), Some(alpha)) = (direction.direction(m), density.density(m)) else {
+            continue;
+        };
+        if !(alpha > 1e-9) || !alpha.is_finite() {
+            continue;
+        }
+        let d = pb - pa;
+        let len = d.norm();
+        let mut vp = perp(v);
+        let proj = d.dot(&vp);
+        if proj.abs() < params.min_across * len || len > params.max_gap / alpha {
+            continue;
+        }
+        if proj < 0.0 {
+            vp = -vp;
+        }
+        density_edges.push(DensityEdge {
+            a,
+            b: bb,
+            alpha,
+            vperp: vp,
+        });
+    }
+    density_edges
+}
+
+/// The unknowns of each vertex of the `rest` lines, and their number: one along the
+/// outline for a line end on it, one across the line with `params.across_only`, two
+/// otherwise.
+fn vertex_dofs(
+    region: &Region,
+    rest: &[Vec<Point>],
+    params: &RegularizeParams,
+) -> (Vec<Dof>, usize) {
+    let l = params.spacing();
+    let tol = 1e-6 * (1.0 + l);
+    let mut dofs = Vec::with_capacity(rest.iter().map(Vec::len).sum());
+    let mut n = 0u32;
+    for line in rest {
+        for k in 0..line.len() {
+            let p = line[k];
+            let end = k == 0 || k + 1 == line.len();
+            let on = end && {
+                let c = region.closest_point(p);
+                c.distance <= tol
+            };
+            if on {
+                let c = region.closest_point(p);
+                let (ea, eb) = region.edge(c.edge);
+                dofs.push(Dof::Along(n, (eb - ea).normalize(), true));
+                n += 1;
+            } else if params.across_only {
+                // The normal of the line at the vertex: of the mean of its two edges.
+                let prev = line[k.saturating_sub(1)];
+                let next = line[(k + 1).min(line.len() - 1)];
+                let t = next - prev;
+                let normal = if t.norm() > 0.0 {
+                    perp(t.normalize())
+                } else {
+                    Vector::new(0.0, 1.0)
+                };
+                dofs.push(Dof::Along(n, normal, false));
+                n += 1;
+            } else {
+                dofs.push(Dof::Free(n));
+                n += 2;
+            }
+        }
+    }
+    (dofs, n as usize)
+}
+
+/// Symbolic phase on the pattern of `raw`, its unknowns ordered by nested dissection of
+/// their positions `coords`; the values summed per term (`term_of_entry`) over the
+/// solver's stored entries, and the first factorisation the same weighted sum as a slider
+/// move (no weighted copy of the assembled triplets).
+fn factor(
+    raw: &SymmetricBuilder,
+    term_of_entry: &[u8],
+    coords: &[Point],
+    weights: &Weights,
+) -> Result<(SpdSolver, [Vec<f64>; 4]), Error> {
+    // Nested dissection on the vertex positions rather than faer's AMD: measured, it
+    // leaves more fill at 20k vertices but less work from 80k on, and its balanced
+    // elimination tree is what lets the numeric phase use both cores (docs/benchmarks.md).
+    let order = nested_dissection(coords, &adjacency(raw));
+    let mut solver = SpdSolver::analyse(raw, Some(&order))?;
+    let slots = solver.slots();
+    let mut term_values: [Vec<f64>; 4] = Default::default();
+    for tv in term_values.iter_mut() {
+        *tv = vec![0.0; solver.stored_len()];
+    }
+    for (k, v) in raw.values().enumerate() {
+        term_values[term_of_entry[k] as usize][slots[k]] += v;
+    }
+    solver.refactor_values(&weighted_sum(weights, &term_values))?;
+    Ok((solver, term_values))
+}
+
+/// `e` with its total for `weights`.
+fn weighed(weights: &Weights, mut e: Energy) -> Energy {
+    let w = weights;
+    e.total = w.den * e.den + w.dir * e.dir + w.stretch * e.stretch + w.reg * e.reg;
+    e
 }
 
 /// The stored values of the weighted normal equations: `sum over terms of w_term * values`.

@@ -64,46 +64,8 @@ pub fn triangulate_lines(
     lines: &[Vec<Point>],
     merge_tolerance: f64,
 ) -> Result<LineTriangulation, Error> {
-    let mut vertices = Vec::new();
-    let mut offsets = Vec::with_capacity(lines.len() + 1);
-    for (l, line) in lines.iter().enumerate() {
-        offsets.push(vertices.len());
-        for k in 0..line.len() {
-            vertices.push(VertexRef {
-                line: l as u32,
-                index: k as u32,
-            });
-        }
-    }
-    offsets.push(vertices.len());
-    let pos = |v: &VertexRef| lines[v.line as usize][v.index as usize];
-
-    let mut input = Vec::with_capacity(vertices.len());
-    for (k, v) in vertices.iter().enumerate() {
-        let p = pos(v);
-        if !p.x.is_finite() || !p.y.is_finite() {
-            return Err(Error::NonFiniteLineVertex {
-                line: v.line as usize,
-                index: v.index as usize,
-                x: p.x,
-                y: p.y,
-            });
-        }
-        input.push(Vtx {
-            p: spade::Point2::new(p.x, p.y),
-            id: k as u32,
-        });
-    }
-    // Streamline segments as constraints, loaded in bulk (much faster than one by one).
-    // Segments that would cross an existing constraint are skipped and counted.
-    let mut edges = Vec::with_capacity(vertices.len());
-    for (l, line) in lines.iter().enumerate() {
-        for k in 0..line.len().saturating_sub(1) {
-            if (line[k + 1] - line[k]).norm() > merge_tolerance.max(0.0) {
-                edges.push([offsets[l] + k, offsets[l] + k + 1]);
-            }
-        }
-    }
+    let (vertices, offsets) = flat_vertices(lines);
+    let input = spade_input(lines, &vertices)?;
     if let Some(cross_edges) =
         delaunay_shortcut(&input, &vertices, &offsets, lines, merge_tolerance)
     {
@@ -115,6 +77,7 @@ pub fn triangulate_lines(
             skipped_constraints: 0,
         });
     }
+    let edges = constraint_edges(lines, &offsets, merge_tolerance);
     let mut skipped = 0;
     let cdt =
         ConstrainedDelaunayTriangulation::<Vtx>::try_bulk_load_cdt(input, edges, |_| skipped += 1)
@@ -142,6 +105,64 @@ pub fn triangulate_lines(
         merged,
         skipped_constraints: skipped,
     })
+}
+
+/// Every vertex of `lines`, line by line, and where each line's start (one more entry than
+/// lines).
+fn flat_vertices(lines: &[Vec<Point>]) -> (Vec<VertexRef>, Vec<usize>) {
+    let mut vertices = Vec::new();
+    let mut offsets = Vec::with_capacity(lines.len() + 1);
+    for (l, line) in lines.iter().enumerate() {
+        offsets.push(vertices.len());
+        for k in 0..line.len() {
+            vertices.push(VertexRef {
+                line: l as u32,
+                index: k as u32,
+            });
+        }
+    }
+    offsets.push(vertices.len());
+    (vertices, offsets)
+}
+
+/// spade's vertices, each with its flat index; a non-finite vertex is an error.
+fn spade_input(lines: &[Vec<Point>], vertices: &[VertexRef]) -> Result<Vec<Vtx>, Error> {
+    let mut input = Vec::with_capacity(vertices.len());
+    for (k, v) in vertices.iter().enumerate() {
+        let p = lines[v.line as usize][v.index as usize];
+        if !p.x.is_finite() || !p.y.is_finite() {
+            return Err(Error::NonFiniteLineVertex {
+                line: v.line as usize,
+                index: v.index as usize,
+                x: p.x,
+                y: p.y,
+            });
+        }
+        input.push(Vtx {
+            p: spade::Point2::new(p.x, p.y),
+            id: k as u32,
+        });
+    }
+    Ok(input)
+}
+
+/// Streamline segments as constraints (flat vertex pairs), loaded in bulk (much faster than
+/// one by one); those not longer than `merge_tolerance` are left out. spade skips, and we
+/// count, those that would cross an existing constraint.
+fn constraint_edges(
+    lines: &[Vec<Point>],
+    offsets: &[usize],
+    merge_tolerance: f64,
+) -> Vec<[usize; 2]> {
+    let mut edges = Vec::with_capacity(offsets.last().copied().unwrap_or(0));
+    for (l, line) in lines.iter().enumerate() {
+        for k in 0..line.len().saturating_sub(1) {
+            if (line[k + 1] - line[k]).norm() > merge_tolerance.max(0.0) {
+                edges.push([offsets[l] + k, offsets[l] + k + 1]);
+            }
+        }
+    }
+    edges
 }
 
 /// The cross edges of the plain Delaunay triangulation, when that already holds every

@@ -7,8 +7,9 @@
 //! A minimum spanning tree (Kruskal, deterministic tie-breaking) is walked depth first, so
 //! every tree edge is sewn twice, out and back, as the paper says.
 
+use embroider_core::csr::Csr;
 use embroider_core::{
-    DensityField, LineTriangulation, Point, Region, require_positive, require_range,
+    BBox, DensityField, LineTriangulation, Point, Region, require_positive, require_range,
     triangulate_lines,
 };
 
@@ -480,46 +481,43 @@ fn along_candidates<A: DensityField + ?Sized>(
 }
 
 /// Line vertices bucketed in square cells (counting sort), for the along candidates'
-/// cone scans.
+/// cone scans and the near bridges.
 struct VertexGrid {
     lo: Point,
     cell: f64,
     nx: usize,
     ny: usize,
-    /// Start of each cell's slice of `ids` (`nx * ny + 1` entries).
-    first: Vec<u32>,
-    ids: Vec<u32>,
+    /// The vertices of each cell (`nx * ny` rows), in index order.
+    ids: Csr<u32, u32>,
 }
 
 impl VertexGrid {
     /// Cells `cell` mm wide over the vertices' box (at most 4096 per axis).
     fn new(pos: &[Point], cell: f64) -> VertexGrid {
-        let b = embroider_core::BBox::from_points(pos).expect("the join has vertices");
+        let b = BBox::from_points(pos).expect("the join has vertices");
         let (lo, hi) = (b.min, b.max);
         let nx = (((hi.x - lo.x) / cell) as usize + 1).min(4096);
         let ny = (((hi.y - lo.y) / cell) as usize + 1).min(4096);
+        VertexGrid::with_cells(pos, lo, cell, nx, ny)
+    }
+
+    /// `nx` by `ny` cells `cell` mm wide from `lo`; vertices beyond them go to the nearest
+    /// border cell.
+    fn with_cells(pos: &[Point], lo: Point, cell: f64, nx: usize, ny: usize) -> VertexGrid {
         let mut g = VertexGrid {
             lo,
             cell,
             nx,
             ny,
-            first: vec![0u32; nx * ny + 1],
-            ids: vec![0u32; pos.len()],
+            ids: Csr::default(),
         };
-        for &p in pos {
-            let (cx, cy) = g.cell_of(p);
-            g.first[cy * nx + cx + 1] += 1;
-        }
-        for c in 0..nx * ny {
-            g.first[c + 1] += g.first[c];
-        }
-        let mut fill = g.first.clone();
-        for (v, &p) in pos.iter().enumerate() {
-            let (cx, cy) = g.cell_of(p);
-            let c = cy * nx + cx;
-            g.ids[fill[c] as usize] = v as u32;
-            fill[c] += 1;
-        }
+        g.ids = Csr::from_pairs(
+            nx * ny,
+            pos.iter().enumerate().map(|(v, &p)| {
+                let (cx, cy) = g.cell_of(p);
+                (cy * nx + cx, v as u32)
+            }),
+        );
         g
     }
 
@@ -533,8 +531,7 @@ impl VertexGrid {
 
     /// The vertices in cell `(x, y)`.
     fn cell(&self, x: usize, y: usize) -> &[u32] {
-        let c = y * self.nx + x;
-        &self.ids[self.first[c] as usize..self.first[c + 1] as usize]
+        self.ids.row(y * self.nx + x)
     }
 }
 
@@ -554,12 +551,8 @@ fn cone_box(p: Point, t: embroider_core::Vector, reach: f64, cone_deg: f64) -> (
     };
     let pts = [p, r(1.0), r(-1.0), p + t * reach];
     let pad = reach * (1.0 - cos_c);
-    let (mut l, mut h) = (p, p);
-    for q in pts {
-        l = pt(l.x.min(q.x), l.y.min(q.y));
-        h = pt(h.x.max(q.x), h.y.max(q.y));
-    }
-    (pt(l.x - pad, l.y - pad), pt(h.x + pad, h.y + pad))
+    let b = BBox::from_points(&pts).expect("four points").inflate(pad);
+    (b.min, b.max)
 }
 
 /// Other lines [`along_candidates`] tries from a line's end (the nearest first); our
@@ -767,39 +760,8 @@ fn near_bridges(
     if uf.sets <= 1 || n < 2 {
         return 0;
     }
-    let (mut lo, mut hi) = (pos[0], pos[0]);
-    for p in pos {
-        lo = Point::new(lo.x.min(p.x), lo.y.min(p.y));
-        hi = Point::new(hi.x.max(p.x), hi.y.max(p.y));
-    }
-    let (w, h) = ((hi.x - lo.x).max(1e-9), (hi.y - lo.y).max(1e-9));
-    let cell = (2.0 * (w * h / n as f64).sqrt()).max(w.max(h) / 4096.0);
-    let nx = (w / cell).floor() as usize + 1;
-    let ny = (h / cell).floor() as usize + 1;
-    let cell_of = |p: Point| {
-        let cx = (((p.x - lo.x) / cell) as usize).min(nx - 1);
-        let cy = (((p.y - lo.y) / cell) as usize).min(ny - 1);
-        (cx, cy)
-    };
-    // Vertices bucketed by cell (counting sort).
-    let mut start = vec![0u32; nx * ny + 1];
-    for &p in pos {
-        let (cx, cy) = cell_of(p);
-        start[cy * nx + cx + 1] += 1;
-    }
-    for c in 0..nx * ny {
-        start[c + 1] += start[c];
-    }
-    let mut fill = start.clone();
-    let mut ids = vec![0u32; n];
-    for (v, &p) in pos.iter().enumerate() {
-        let (cx, cy) = cell_of(p);
-        let c = cy * nx + cx;
-        ids[fill[c] as usize] = v as u32;
-        fill[c] += 1;
-    }
+    let grid = near_grid(pos);
     let mut bridges = 0;
-    let mut near: Vec<(f64, u32, u32)> = Vec::new();
     // Pass k looks 2^(k+1) cells around each vertex (after the first pass, only those outside
     // the largest component) and keeps its 8 * 2^k nearest in other components, from pass 3
     // its nearest admissible one: the wide passes reach the components the narrow ones left,
@@ -808,8 +770,6 @@ fn near_bridges(
         if uf.sets <= 1 {
             break;
         }
-        let reach = 2usize << pass;
-        let per_vertex = NEAR_BRIDGES_PER_VERTEX << pass;
         let roots: Vec<u32> = (0..n as u32).map(|v| uf.find(v)).collect();
         let largest = (0..n as u32)
             .max_by_key(|&r| {
@@ -819,45 +779,7 @@ fn near_bridges(
                 )
             })
             .unwrap_or(0);
-        let mut cand: Vec<(f64, u32, u32)> = Vec::new();
-        for (u, &p) in pos.iter().enumerate() {
-            // The first pass looks from every vertex; later ones only from those apart from
-            // the largest component (their candidates include the ones into it).
-            if pass > 0 && roots[u] == largest {
-                continue;
-            }
-            let (cx, cy) = cell_of(p);
-            near.clear();
-            for y in cy.saturating_sub(reach)..(cy + reach + 1).min(ny) {
-                for x in cx.saturating_sub(reach)..(cx + reach + 1).min(nx) {
-                    let c = y * nx + x;
-                    for &v in &ids[start[c] as usize..start[c + 1] as usize] {
-                        if roots[v as usize] != roots[u] && (pass > 0 || v as usize > u) {
-                            let (a, b) = (u.min(v as usize) as u32, u.max(v as usize) as u32);
-                            near.push(((pos[v as usize] - p).norm_squared(), a, b));
-                        }
-                    }
-                }
-            }
-            if pass >= NEAR_BRIDGE_VISIBLE_PASS {
-                // The widest passes keep, per vertex, its nearest admissible partner: the
-                // nearest by distance may all lie across the outline (the next teeth of a
-                // comb), where the k-nearest passes only found more of them.
-                if let Some(c) = shortest_admissible(&mut near, |a, b| {
-                    admissible(region, pos[a as usize], pos[b as usize])
-                }) {
-                    cand.push(c);
-                }
-                continue;
-            }
-            let keep = per_vertex.min(near.len());
-            if keep < near.len() {
-                near.select_nth_unstable_by(keep, |x, y| {
-                    x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2))
-                });
-            }
-            cand.extend_from_slice(&near[..keep]);
-        }
+        let mut cand = pass_candidates(region, pos, &grid, &roots, largest, pass);
         cand.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
         cand.dedup();
         for &(_, u, v) in &cand {
@@ -876,6 +798,75 @@ fn near_bridges(
         }
     }
     bridges
+}
+
+/// The grid of [`near_bridges`]: cells about two mean spacings wide over the vertices' box
+/// (at least 1/4096 of its longer side).
+fn near_grid(pos: &[Point]) -> VertexGrid {
+    let n = pos.len();
+    let b = BBox::from_points(pos).expect("the join has vertices");
+    let (w, h) = (b.width().max(1e-9), b.height().max(1e-9));
+    let cell = (2.0 * (w * h / n as f64).sqrt()).max(w.max(h) / 4096.0);
+    let nx = (w / cell).floor() as usize + 1;
+    let ny = (h / cell).floor() as usize + 1;
+    VertexGrid::with_cells(pos, b.min, cell, nx, ny)
+}
+
+/// The bridge candidates of pass `pass` of [`near_bridges`], as `(squared length, a, b)`
+/// with `a < b`: from each vertex (from the second pass on, each outside the `largest`
+/// component), the vertices of other components (`roots`) within `2^(pass+1)` cells,
+/// its nearest few of them or, from [`NEAR_BRIDGE_VISIBLE_PASS`], its nearest admissible
+/// one.
+fn pass_candidates(
+    region: &Region,
+    pos: &[Point],
+    grid: &VertexGrid,
+    roots: &[u32],
+    largest: u32,
+    pass: usize,
+) -> Vec<(f64, u32, u32)> {
+    let reach = 2usize << pass;
+    let per_vertex = NEAR_BRIDGES_PER_VERTEX << pass;
+    let mut near: Vec<(f64, u32, u32)> = Vec::new();
+    let mut cand: Vec<(f64, u32, u32)> = Vec::new();
+    for (u, &p) in pos.iter().enumerate() {
+        // The first pass looks from every vertex; later ones only from those apart from
+        // the largest component (their candidates include the ones into it).
+        if pass > 0 && roots[u] == largest {
+            continue;
+        }
+        let (cx, cy) = grid.cell_of(p);
+        near.clear();
+        for y in cy.saturating_sub(reach)..(cy + reach + 1).min(grid.ny) {
+            for x in cx.saturating_sub(reach)..(cx + reach + 1).min(grid.nx) {
+                for &v in grid.cell(x, y) {
+                    if roots[v as usize] != roots[u] && (pass > 0 || v as usize > u) {
+                        let (a, b) = (u.min(v as usize) as u32, u.max(v as usize) as u32);
+                        near.push(((pos[v as usize] - p).norm_squared(), a, b));
+                    }
+                }
+            }
+        }
+        if pass >= NEAR_BRIDGE_VISIBLE_PASS {
+            // The widest passes keep, per vertex, its nearest admissible partner: the
+            // nearest by distance may all lie across the outline (the next teeth of a
+            // comb), where the k-nearest passes only found more of them.
+            if let Some(c) = shortest_admissible(&mut near, |a, b| {
+                admissible(region, pos[a as usize], pos[b as usize])
+            }) {
+                cand.push(c);
+            }
+            continue;
+        }
+        let keep = per_vertex.min(near.len());
+        if keep < near.len() {
+            near.select_nth_unstable_by(keep, |x, y| {
+                x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2))
+            });
+        }
+        cand.extend_from_slice(&near[..keep]);
+    }
+    cand
 }
 
 /// The shortest pair of `cand` that `ok` accepts (ties by vertex indices), as a full sort
@@ -934,111 +925,132 @@ fn traverse(
     free_start: bool,
 ) -> JoinedPath {
     let n = pos.len();
-    // Adjacency in CSR form, each vertex's neighbours ordered by (kind, neighbour).
-    let mut deg = vec![0u32; n + 1];
-    for e in tree {
-        deg[e.a as usize + 1] += 1;
-        deg[e.b as usize + 1] += 1;
-    }
-    for i in 0..n {
-        deg[i + 1] += deg[i];
-    }
-    let mut fill = deg.clone();
-    let mut adj = vec![(JoinEdgeKind::Line, 0u32); tree.len() * 2];
-    for e in tree {
-        adj[fill[e.a as usize] as usize] = (e.kind, e.b);
-        fill[e.a as usize] += 1;
-        adj[fill[e.b as usize] as usize] = (e.kind, e.a);
-        fill[e.b as usize] += 1;
-    }
-    for v in 0..n {
-        adj[deg[v] as usize..deg[v + 1] as usize].sort_unstable();
-    }
-
-    let mut out = JoinedPath {
-        points: Vec::with_capacity(2 * n),
-        vertices: Vec::with_capacity(2 * n),
-        ..JoinedPath::default()
+    let adj = tree_adjacency(n, tree);
+    let mut walk = Walk {
+        pos,
+        adj: &adj,
+        out: JoinedPath {
+            points: Vec::with_capacity(2 * n),
+            vertices: Vec::with_capacity(2 * n),
+            ..JoinedPath::default()
+        },
+        visited: vec![false; n],
+        route_next: vec![u32::MAX; n],
+        stack: Vec::new(),
     };
-    let mut visited = vec![false; n];
-    // The step along the route to the walk's end, per vertex (u32::MAX off the route).
-    let mut route_next = vec![u32::MAX; n];
     let mut parent = vec![u32::MAX; n];
     let mut weight = vec![0.0f64; n];
     let mut order: Vec<u32> = Vec::new();
     let mut next_root = Some(root);
-    // (vertex, next adjacency slot, kind of the edge that led here, route step taken)
-    let mut stack: Vec<(u32, u32, JoinEdgeKind, bool)> = Vec::new();
     while let Some(r) = next_root {
-        if !out.points.is_empty() {
-            out.jumps_before.push(out.points.len());
+        if !walk.out.points.is_empty() {
+            walk.out.jumps_before.push(walk.out.points.len());
         }
         let r = if single_route {
             mark_route(
                 pos,
                 &adj,
-                &deg,
                 r,
                 free_start,
                 &mut parent,
                 &mut weight,
                 &mut order,
-                &mut route_next,
+                &mut walk.route_next,
             )
         } else {
             r
         };
-        visited[r as usize] = true;
-        out.points.push(pos[r as usize]);
-        out.vertices.push(r);
-        stack.push((r, deg[r as usize], JoinEdgeKind::Line, false));
-        while let Some(top) = stack.last_mut() {
+        walk.sew_tree(r);
+        let here = *walk.out.points.last().unwrap_or(&pos[r as usize]);
+        next_root = nearest(pos, here, |i| !walk.visited[i]);
+    }
+    let mut out = walk.out;
+    out.jumps = out.jumps_before.len();
+    out
+}
+
+/// The spanning forest's adjacency, each vertex's neighbours ordered by (kind, neighbour).
+fn tree_adjacency(n: usize, tree: &[JoinEdge]) -> Csr<(JoinEdgeKind, u32), u32> {
+    let mut adj = Csr::from_pairs(
+        n,
+        tree.iter()
+            .flat_map(|e| [(e.a as usize, (e.kind, e.b)), (e.b as usize, (e.kind, e.a))]),
+    );
+    for v in 0..n {
+        adj.row_mut(v).sort_unstable();
+    }
+    adj
+}
+
+/// The depth-first walk of [`traverse`] in progress.
+struct Walk<'a> {
+    pos: &'a [Point],
+    adj: &'a Csr<(JoinEdgeKind, u32), u32>,
+    out: JoinedPath,
+    visited: Vec<bool>,
+    /// The step along the route to the walk's end, per vertex (u32::MAX off the route).
+    route_next: Vec<u32>,
+    /// (vertex, next index into its neighbours, kind of the edge that led here, route step
+    /// taken)
+    stack: Vec<(u32, u32, JoinEdgeKind, bool)>,
+}
+
+impl Walk<'_> {
+    /// Sews the tree of `r`, from `r`: out and back along every edge, except the route
+    /// marked in `route_next`, sewn once and last at each of its vertices.
+    fn sew_tree(&mut self, r: u32) {
+        let adj = self.adj;
+        self.visited[r as usize] = true;
+        self.out.points.push(self.pos[r as usize]);
+        self.out.vertices.push(r);
+        self.stack.push((r, 0, JoinEdgeKind::Line, false));
+        while let Some(top) = self.stack.last_mut() {
             let v = top.0;
-            if top.1 < deg[v as usize + 1] {
-                let (kind, w) = adj[top.1 as usize];
+            let next = adj.row(v as usize);
+            if (top.1 as usize) < next.len() {
+                let (kind, w) = next[top.1 as usize];
                 top.1 += 1;
-                if visited[w as usize] || w == route_next[v as usize] {
+                if self.visited[w as usize] || w == self.route_next[v as usize] {
                     continue;
                 }
-                visited[w as usize] = true;
-                out.add_length(kind, (pos[w as usize] - pos[v as usize]).norm());
-                out.points.push(pos[w as usize]);
-                out.vertices.push(w);
-                stack.push((w, deg[w as usize], kind, false));
-            } else if !top.3 && route_next[v as usize] != u32::MAX {
+                self.step(v, w, kind);
+            } else if !top.3 && self.route_next[v as usize] != u32::MAX {
                 // The excursions are done: step along the route, never to come back.
                 top.3 = true;
-                let w = route_next[v as usize];
-                let kind = adj[deg[v as usize] as usize..deg[v as usize + 1] as usize]
+                let w = self.route_next[v as usize];
+                let kind = next
                     .iter()
                     .find(|&&(_, x)| x == w)
                     .map_or(JoinEdgeKind::Line, |&(k, _)| k);
-                visited[w as usize] = true;
-                out.add_length(kind, (pos[w as usize] - pos[v as usize]).norm());
-                out.points.push(pos[w as usize]);
-                out.vertices.push(w);
-                stack.push((w, deg[w as usize], kind, false));
+                self.step(v, w, kind);
             } else {
                 let kind = top.2;
-                stack.pop();
-                if let Some(&(p, _, _, on_route)) = stack.last()
+                self.stack.pop();
+                if let Some(&(p, _, _, on_route)) = self.stack.last()
                     && !on_route
                 {
-                    out.add_length(kind, (pos[p as usize] - pos[v as usize]).norm());
-                    out.points.push(pos[p as usize]);
-                    out.vertices.push(p);
-                } else if !stack.is_empty() {
+                    self.out
+                        .add_length(kind, (self.pos[p as usize] - self.pos[v as usize]).norm());
+                    self.out.points.push(self.pos[p as usize]);
+                    self.out.vertices.push(p);
+                } else if !self.stack.is_empty() {
                     // Reached along the route: the rest of the route is sewn, the walk
                     // ends here.
-                    stack.clear();
+                    self.stack.clear();
                 }
             }
         }
-        let here = *out.points.last().unwrap_or(&pos[r as usize]);
-        next_root = nearest(pos, here, |i| !visited[i]);
     }
-    out.jumps = out.jumps_before.len();
-    out
+
+    /// Sews the edge `v`-`w` of `kind` forward and continues from `w`.
+    fn step(&mut self, v: u32, w: u32, kind: JoinEdgeKind) {
+        self.visited[w as usize] = true;
+        self.out
+            .add_length(kind, (self.pos[w as usize] - self.pos[v as usize]).norm());
+        self.out.points.push(self.pos[w as usize]);
+        self.out.vertices.push(w);
+        self.stack.push((w, 0, kind, false));
+    }
 }
 
 /// The vertex of `root`'s tree whose path from `root` holds the most connector length (ties:
@@ -1046,8 +1058,7 @@ fn traverse(
 /// `root` and in `order` its vertices. `parent` is `u32::MAX` off the trees searched.
 fn farthest(
     pos: &[Point],
-    adj: &[(JoinEdgeKind, u32)],
-    deg: &[u32],
+    adj: &Csr<(JoinEdgeKind, u32), u32>,
     root: u32,
     parent: &mut [u32],
     weight: &mut [f64],
@@ -1064,7 +1075,7 @@ fn farthest(
     while k < order.len() {
         let v = order[k];
         k += 1;
-        for &(kind, w) in &adj[deg[v as usize] as usize..deg[v as usize + 1] as usize] {
+        for &(kind, w) in adj.row(v as usize) {
             if parent[w as usize] != u32::MAX {
                 continue;
             }
@@ -1094,8 +1105,7 @@ fn farthest(
 #[allow(clippy::too_many_arguments)]
 fn mark_route(
     pos: &[Point],
-    adj: &[(JoinEdgeKind, u32)],
-    deg: &[u32],
+    adj: &Csr<(JoinEdgeKind, u32), u32>,
     root: u32,
     free_start: bool,
     parent: &mut [u32],
@@ -1104,13 +1114,13 @@ fn mark_route(
     route_next: &mut [u32],
 ) -> u32 {
     let mut start = root;
-    let mut end = farthest(pos, adj, deg, start, parent, weight, order);
+    let mut end = farthest(pos, adj, start, parent, weight, order);
     if free_start {
         for &v in order.iter() {
             parent[v as usize] = u32::MAX;
         }
         start = end;
-        end = farthest(pos, adj, deg, start, parent, weight, order);
+        end = farthest(pos, adj, start, parent, weight, order);
     }
     let mut v = end;
     while v != start {

@@ -54,6 +54,7 @@
 mod assign;
 #[cfg(feature = "engine")]
 mod cholesky;
+mod csr;
 mod divergence;
 mod error;
 mod field;
@@ -98,13 +99,14 @@ pub use trace::{EndReason, SourceKind, TraceParams, trace};
 pub use triangulate::{LineTriangulation, VertexRef, triangulate_lines};
 
 /// Building blocks the embroider crates share with each other and with their benchmarks:
-/// the sparse Cholesky solver and its ordering, the sparse assignment solver, parameter
-/// checks. They are public only so the sibling crates can use them and carry no stability
+/// the sparse Cholesky solver and its ordering, the sparse assignment solver, the
+/// compressed-sparse-row lists, parameter checks. They are public only so the sibling crates can use them and carry no stability
 /// promise (spade's `internals` module does the same): a release may change or remove any
 /// of them.
 #[doc(hidden)]
 pub mod internals {
     pub use crate::assign::{SparseAssignment, solve_sparse_assignment};
+    pub use crate::csr::{Csr, Offset};
     pub use crate::error::{require_positive, require_range};
     #[cfg(feature = "engine")]
     pub use crate::sparse::{SpdSolver, SymmetricBuilder, adjacency, nested_dissection};

@@ -77,24 +77,24 @@ pub(crate) const SPEC: Spec = Spec {
 };
 
 /// Most points one `CSewSeg` segment stores (a 16-bit count).
-pub(super) const MAX_SEGMENT_POINTS: usize = u16::MAX as usize;
+const MAX_SEGMENT_POINTS: usize = u16::MAX as usize;
 /// Longest string of the PES section, in bytes (a one-byte count).
-pub(super) const MAX_STRING: usize = u8::MAX as usize;
+const MAX_STRING: usize = u8::MAX as usize;
 /// The hoop written, in mm: 130 x 180, the hoop the `CEmbOne` transform centres the design in.
-pub(super) const HOOP_MM: (u16, u16) = (130, 180);
+const HOOP_MM: (u16, u16) = (130, 180);
 /// Design page and grid fields between the hoop and the image name: page 200 x 200, page
 /// section 100 x 100, an unknown 100, background colour 7, foreground colour 19, grid shown,
 /// axes shown, no snapping, grid interval 100, an unknown 1, entry/exit points not optimised
 /// (the values PE-Design writes, as pyembroidery records them).
-pub(super) const PAGE_FIELDS: [u16; 13] = [200, 200, 100, 100, 100, 7, 19, 1, 1, 0, 100, 1, 0];
+const PAGE_FIELDS: [u16; 13] = [200, 200, 100, 100, 100, 7, 19, 1, 1, 0, 100, 1, 0];
 /// Thread type of a user-defined colour.
-pub(super) const CUSTOM_THREAD: u32 = 0x0A;
+const CUSTOM_THREAD: u32 = 0x0A;
 /// Fewest bytes one thread of the list takes: four empty strings, colour, 5 fixed bytes.
-pub(super) const MIN_THREAD_LEN: usize = 4 + 3 + 5;
+const MIN_THREAD_LEN: usize = 4 + 3 + 5;
 /// The PEC colour bytes of the addendum are padded to this length.
-pub(super) const ADDENDUM_COLORS_LEN: usize = 128;
+const ADDENDUM_COLORS_LEN: usize = 128;
 /// Zero bytes per thread in the addendum.
-pub(super) const ADDENDUM_THREAD_LEN: usize = 0x90;
+const ADDENDUM_THREAD_LEN: usize = 0x90;
 
 /// Writes `design` as PES version 6 with its PEC block (see the module docs).
 pub fn write_pes(design: &Design, mut w: impl Write) -> Result<(), Error> {
@@ -149,7 +149,7 @@ pub fn write_pes(design: &Design, mut w: impl Write) -> Result<(), Error> {
 }
 
 /// `s` cut to at most `max` bytes at a character boundary.
-pub(super) fn truncate_utf8(s: &str, max: usize) -> &str {
+fn truncate_utf8(s: &str, max: usize) -> &str {
     if s.len() <= max {
         return s;
     }
@@ -161,19 +161,19 @@ pub(super) fn truncate_utf8(s: &str, max: usize) -> &str {
 }
 
 /// A string of the PES section: byte count, then UTF-8 (see the module docs).
-pub(super) fn put_string8(out: &mut Vec<u8>, s: &str) {
+fn put_string8(out: &mut Vec<u8>, s: &str) {
     let s = truncate_utf8(s, MAX_STRING);
     out.push(s.len() as u8);
     out.extend_from_slice(s.as_bytes());
 }
 
-pub(super) fn put_string16(out: &mut Vec<u8>, s: &str) {
+fn put_string16(out: &mut Vec<u8>, s: &str) {
     put_u16(out, s.len() as u16);
     out.extend_from_slice(s.as_bytes());
 }
 
 /// The version 6 design header and thread list, up to the number of objects.
-pub(super) fn write_design_header(out: &mut Vec<u8>, name: &str, threads: &[Thread]) {
+fn write_design_header(out: &mut Vec<u8>, name: &str, threads: &[Thread]) {
     put_u16(out, 1); // hoop 130 x 180 mm (0 is 100 x 100)
     out.extend_from_slice(b"02");
     put_string8(out, name);
@@ -209,7 +209,7 @@ pub(super) fn write_design_header(out: &mut Vec<u8>, name: &str, threads: &[Thre
 /// (flag 1, from the last stitch to the jump's end) with their block's colour code (`codes`,
 /// one per block), positions relative to the design's lower-left corner, then the list of
 /// colour switches. Returns the number of colour switches.
-pub(super) fn write_sew_segments(
+fn write_sew_segments(
     out: &mut Vec<u8>,
     m: &Machine<'_>,
     codes: &[u16],
@@ -298,7 +298,7 @@ pub(super) fn write_sew_segments(
 }
 
 /// Writes `CSewSeg` segments and remembers where the colour switches.
-pub(super) struct Segments {
+struct Segments {
     min_x: i32,
     max_y: i32,
     sections: usize,
@@ -332,7 +332,7 @@ impl Segments {
 /// What follows the PEC block in version 6 (see the module docs; readers skip it). The
 /// colour bytes are not cut when more than 127 blocks overflow their 128 bytes, as in
 /// pyembroidery's writer.
-pub(super) fn write_addendum(out: &mut Vec<u8>, palette: &[u8], threads: &[Thread]) {
+fn write_addendum(out: &mut Vec<u8>, palette: &[u8], threads: &[Thread]) {
     let start = out.len();
     out.push((palette.len() - 1) as u8);
     out.extend_from_slice(palette);

@@ -1,0 +1,197 @@
+//! The region's colours as weighted bins ([`Samples`]) and the predicted error of a thread
+//! or a pair on them (the coverage `t` by least squares in linear light, scored in
+//! CIEDE2000).
+
+use super::cielab::{ciede2000, lab};
+
+/// Weighted colour samples of a region: bin means in linear light and CIE L\*a\*b\*.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Samples {
+    pub(super) lin: Vec<[f64; 3]>,
+    pub(super) lab: Vec<[f64; 3]>,
+    /// Weights summing to 1.
+    pub(super) w: Vec<f64>,
+    /// [`LookParams::coverage_noise`](super::LookParams::coverage_noise).
+    noise: f64,
+}
+
+/// Bins per channel of the fine samples (on the square root of linear light, which is
+/// close to perceptually even: bins about 1 to 3 CIEDE2000 wide).
+pub(super) const FINE_LEVELS: usize = 32;
+/// Bins per channel of the search samples.
+pub(super) const SEARCH_LEVELS: usize = 16;
+/// Most search samples (the heaviest bins); the fine samples score the finalists.
+pub(super) const MAX_SEARCH_SAMPLES: usize = 96;
+/// Samples of the refinement passes over the whole palette.
+pub(super) const MAX_REFINE_SAMPLES: usize = 32;
+
+impl Samples {
+    /// Bins `colors` (linear light; `None` for pixels not taken) at `levels` per channel.
+    pub(super) fn binned<'a>(
+        colors: impl Iterator<Item = &'a [f32; 3]>,
+        levels: usize,
+        noise: f64,
+    ) -> Samples {
+        let mut sums = vec![[0.0f64; 4]; levels * levels * levels];
+        let q = |v: f32| ((f64::from(v).max(0.0).sqrt() * levels as f64) as usize).min(levels - 1);
+        let mut total = 0.0;
+        for c in colors {
+            let k = (q(c[0]) * levels + q(c[1])) * levels + q(c[2]);
+            let s = &mut sums[k];
+            s[0] += f64::from(c[0]);
+            s[1] += f64::from(c[1]);
+            s[2] += f64::from(c[2]);
+            s[3] += 1.0;
+            total += 1.0;
+        }
+        let mut out = Samples {
+            lin: Vec::new(),
+            lab: Vec::new(),
+            w: Vec::new(),
+            noise,
+        };
+        for s in sums.iter().filter(|s| s[3] > 0.0) {
+            let lin = [s[0] / s[3], s[1] / s[3], s[2] / s[3]];
+            out.lin.push(lin);
+            out.lab.push(lab(lin));
+            out.w.push(s[3] / total);
+        }
+        out
+    }
+
+    /// The `n` heaviest samples (ties by bin order), weights renormalised.
+    pub(super) fn heaviest(&self, n: usize) -> Samples {
+        if self.w.len() <= n {
+            return self.clone();
+        }
+        let mut order: Vec<usize> = (0..self.w.len()).collect();
+        order.sort_by(|&a, &b| self.w[b].total_cmp(&self.w[a]).then(a.cmp(&b)));
+        order.truncate(n);
+        order.sort_unstable();
+        let total: f64 = order.iter().map(|&k| self.w[k]).sum();
+        Samples {
+            lin: order.iter().map(|&k| self.lin[k]).collect(),
+            lab: order.iter().map(|&k| self.lab[k]).collect(),
+            w: order.iter().map(|&k| self.w[k] / total).collect(),
+            noise: self.noise,
+        }
+    }
+
+    pub(super) fn len(&self) -> usize {
+        self.w.len()
+    }
+
+    /// The weighted mean and main axis (unit vector; power iteration on the covariance) of
+    /// the samples in linear light.
+    fn main_axis(&self) -> ([f64; 3], [f64; 3]) {
+        let mean: [f64; 3] =
+            std::array::from_fn(|c| self.lin.iter().zip(&self.w).map(|(l, w)| w * l[c]).sum());
+        let mut cov = [[0.0f64; 3]; 3];
+        for (l, w) in self.lin.iter().zip(&self.w) {
+            for a in 0..3 {
+                for b in 0..3 {
+                    cov[a][b] += w * (l[a] - mean[a]) * (l[b] - mean[b]);
+                }
+            }
+        }
+        let mut axis = [1.0f64, 1.0, 1.0];
+        for _ in 0..100 {
+            let v: [f64; 3] = std::array::from_fn(|a| dot3(&cov[a], &axis));
+            let n = dot3(&v, &v).sqrt();
+            if n <= 1e-15 {
+                break;
+            }
+            axis = v.map(|x| x / n);
+        }
+        (mean, axis)
+    }
+
+    /// The weighted mean and main axis ([`Samples::main_axis`]) and the samples' indices
+    /// sorted by their projection on that axis (ties: the smaller index).
+    pub(super) fn axis_order(&self) -> ([f64; 3], [f64; 3], Vec<usize>) {
+        let (mean, axis) = self.main_axis();
+        let proj = |c: &[f64; 3]| dot3(&sub3(c, &mean), &axis);
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.sort_by(|&a, &b| {
+            proj(&self.lin[a])
+                .total_cmp(&proj(&self.lin[b]))
+                .then(a.cmp(&b))
+        });
+        (mean, axis, order)
+    }
+
+    /// The first sample of `order` at which the cumulative weight reaches `q`, or the
+    /// last one (`None` without samples).
+    pub(super) fn weighted_quantile(&self, order: &[usize], q: f64) -> Option<usize> {
+        let mut acc = 0.0;
+        for &k in order {
+            acc += self.w[k];
+            if acc >= q {
+                return Some(k);
+            }
+        }
+        order.last().copied()
+    }
+
+    /// Mean predicted error of one colour.
+    pub(super) fn single_error(&self, c_lab: &[f64; 3]) -> f64 {
+        self.lab
+            .iter()
+            .zip(&self.w)
+            .map(|(l, w)| w * ciede2000(l, c_lab))
+            .sum()
+    }
+
+    /// Per-sample predicted error of a pair and its coverage, through `f(k, t, error)`.
+    pub(super) fn each_pair_error(
+        &self,
+        b: &[f64; 3],
+        f: &[f64; 3],
+        mut out: impl FnMut(usize, f64, f64),
+    ) {
+        let d = sub3(f, b);
+        let dd = dot3(&d, &d);
+        let mix = |t: f64| lab([b[0] + t * d[0], b[1] + t * d[1], b[2] + t * d[2]]);
+        for (k, c) in self.lin.iter().enumerate() {
+            let t = coverage(c, b, &d, dd);
+            let e = if self.noise > 0.0 && t > 0.0 && t < 1.0 {
+                // The sewn coverage misses `t` by about `noise` (most where the lines are
+                // half the cloth, none at 0 and 1): the mean error at `t -+ delta`.
+                let delta = self.noise * 2.0 * (t * (1.0 - t)).sqrt();
+                0.5 * (ciede2000(&self.lab[k], &mix((t - delta).max(0.0)))
+                    + ciede2000(&self.lab[k], &mix((t + delta).min(1.0))))
+            } else {
+                ciede2000(&self.lab[k], &mix(t))
+            };
+            out(k, t, e);
+        }
+    }
+
+    /// Mean predicted error of a pair (symmetric in `b` and `f`).
+    pub(super) fn pair_error(&self, b: &[f64; 3], f: &[f64; 3]) -> f64 {
+        let mut e = 0.0;
+        self.each_pair_error(b, f, |k, _, d| e += self.w[k] * d);
+        e
+    }
+}
+
+/// The coverage `t` in `[0, 1]` of `b + t d` that comes closest to `c` in linear light.
+#[inline]
+pub(super) fn coverage(c: &[f64; 3], b: &[f64; 3], d: &[f64; 3], dd: f64) -> f64 {
+    if dd <= 1e-12 {
+        return 0.0;
+    }
+    (dot3(&sub3(c, b), d) / dd).clamp(0.0, 1.0)
+}
+
+/// `a - b`.
+#[inline]
+pub(super) fn sub3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// `a . b`, summed in component order.
+#[inline]
+pub(super) fn dot3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}

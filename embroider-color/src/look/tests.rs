@@ -1,0 +1,178 @@
+//! Tests of the predicted look, the menu, the tone and the colour maths.
+
+use super::*;
+use crate::color::delta_e2000;
+use embroider_core::pt;
+use image::Rgb;
+
+fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Region {
+    Region::new(vec![pt(x0, y0), pt(x1, y0), pt(x1, y1), pt(x0, y1)]).unwrap()
+}
+
+/// A linear-light blend of two colours along x.
+fn blend(c1: [u8; 3], c2: [u8; 3], w: u32, h: u32) -> (RgbImage, Vec<f64>) {
+    let (a, b) = (Color::from_srgb8(c1), Color::from_srgb8(c2));
+    let ts: Vec<f64> = (0..w).map(|x| f64::from(x) / f64::from(w - 1)).collect();
+    let img = RgbImage::from_fn(w, h, |x, _| {
+        let t = ts[x as usize];
+        let c = Color::from_linear(std::array::from_fn(|k| {
+            (1.0 - t) * a.linear[k] + t * b.linear[k]
+        }));
+        Rgb(c.srgb8())
+    });
+    (img, ts)
+}
+
+#[test]
+fn lab_and_ciede2000_match_palette() {
+    let mut state = 7u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1);
+        ((state >> 33) as f64) / f64::from(1u32 << 31)
+    };
+    for _ in 0..2000 {
+        let a = Color::from_linear([next(), next(), next()]);
+        let b = Color::from_linear([next(), next(), next()]);
+        let (la, lb) = (lab(a.linear), lab(b.linear));
+        let pl = a.lab();
+        assert!(
+            (la[0] - pl.l).abs() < 1e-3 && (la[1] - pl.a).abs() < 1e-3,
+            "{la:?} {pl:?}"
+        );
+        let ours = ciede2000(&la, &lb);
+        let theirs = delta_e2000(a, b);
+        assert!((ours - theirs).abs() < 1e-3, "{ours} {theirs}");
+    }
+    // Sharma et al. (2005), pairs 1 and 17.
+    assert!((ciede2000(&[50.0, 2.6772, -79.7751], &[50.0, 0.0, -82.7485]) - 2.0425).abs() < 1e-4);
+    assert!((ciede2000(&[50.0, 2.5, 0.0], &[73.0, 25.0, -18.0]) - 27.1492).abs() < 1e-4);
+}
+
+#[test]
+fn exact_pair_recovers_a_two_colour_blend() {
+    // Without the bilateral filter, which near the outline averages towards the
+    // region's inside and so pulls the end colours in (by about 2 dE00 here).
+    let (img, _) = blend([20, 40, 120], [250, 230, 200], 80, 20);
+    let look = RegionLook::new(
+        &img,
+        &square(0.0, 0.0, 80.0, 20.0),
+        &ToneParams {
+            bilateral: None,
+            ..ToneParams::default()
+        },
+        &LookParams::default().with_coverage_noise(0.0),
+    )
+    .unwrap();
+    let (b, f) = look.exact_pair();
+    let (lo, hi) = if b.luminance() < f.luminance() {
+        (b, f)
+    } else {
+        (f, b)
+    };
+    let d_lo = delta_e2000(lo, Color::from_srgb8([20, 40, 120]));
+    let d_hi = delta_e2000(hi, Color::from_srgb8([250, 230, 200]));
+    assert!(
+        d_lo < 1.5 && d_hi < 1.5,
+        "{} {d_lo} {} {d_hi}",
+        lo.hex(),
+        hi.hex()
+    );
+    assert!(look.predict(b, Some(f)).mean < 1.0);
+}
+
+#[test]
+fn tone_is_the_coverage_of_the_chosen_threads() {
+    let (c1, c2) = ([200, 30, 40], [245, 245, 240]);
+    let (img, ts) = blend(c1, c2, 60, 10);
+    let look = RegionLook::new(
+        &img,
+        &square(0.0, 0.0, 60.0, 10.0),
+        &ToneParams {
+            bilateral: None,
+            ..ToneParams::default()
+        },
+        &LookParams::default(),
+    )
+    .unwrap();
+    let (a, b) = (Color::from_srgb8(c1), Color::from_srgb8(c2));
+    let grid = look.tone(a, b);
+    let share = look.predict(a, Some(b)).foreground_share;
+    for (x, &t) in ts.iter().enumerate() {
+        let v = grid.sample(pt(x as f64 + 0.5, 5.5)).unwrap();
+        assert!((v - t).abs() < 0.02, "x {x}: {v} vs {t}");
+    }
+    assert!((share - 0.5).abs() < 0.02);
+    // Swapping the threads gives 1 - t.
+    let swapped = look.tone(b, a);
+    let p = pt(10.5, 5.5);
+    assert!((swapped.sample(p).unwrap() + grid.sample(p).unwrap() - 1.0).abs() < 1e-6);
+}
+
+#[test]
+fn menu_finds_the_exhaustive_best_pair() {
+    // Noisy three-colour mixtures on the Brother chart: the shortlist and refinement
+    // must find a pair within 0.05 of the exhaustive search on the same samples.
+    let cat = Catalogue::brother_pec();
+    let pal = PreparedPalette::new(&cat);
+    for (k, (c1, c2)) in [
+        ([230u8, 170, 190], [200u8, 40, 120]),
+        ([40, 60, 140], [230, 230, 220]),
+        ([250, 220, 60], [120, 80, 30]),
+        ([90, 150, 90], [20, 40, 20]),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let (img, _) = blend(c1, c2, 64, 24);
+        let look = RegionLook::new(
+            &img,
+            &square(0.0, 0.0, 64.0, 24.0),
+            &ToneParams::default(),
+            &LookParams::default(),
+        )
+        .unwrap();
+        let menu = look.menu(&pal, 4);
+        let best = menu.pairs[0];
+        let mut exhaustive = f64::INFINITY;
+        for i in 0..pal.len() {
+            for j in i + 1..pal.len() {
+                exhaustive = exhaustive.min(look.fine.pair_error(&pal.lin[i], &pal.lin[j]));
+            }
+        }
+        assert!(
+            best.error <= exhaustive + 0.05,
+            "case {k}: {} vs {exhaustive}",
+            best.error
+        );
+        assert!(menu.singles[0].error >= best.error, "case {k}");
+    }
+}
+
+#[test]
+fn masked_blur_keeps_flat_colours_and_stays_inside() {
+    // Red inside a disc-like square region, bright green outside: blurring must not
+    // mix the outside in.
+    let img = RgbImage::from_fn(40, 40, |x, y| {
+        if (10..30).contains(&x) && (10..30).contains(&y) {
+            Rgb([200, 20, 20])
+        } else {
+            Rgb([0, 255, 0])
+        }
+    });
+    let look = RegionLook::new(
+        &img,
+        &square(10.0, 10.0, 30.0, 30.0),
+        &ToneParams::default(),
+        &LookParams::default().with_blur_px(4.0),
+    )
+    .unwrap();
+    let m = look.mean_color();
+    assert!(
+        delta_e2000(m, Color::from_srgb8([200, 20, 20])) < 0.5,
+        "{}",
+        m.hex()
+    );
+    assert_eq!(look.fine.len(), 1);
+}

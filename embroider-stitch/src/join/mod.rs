@@ -430,10 +430,7 @@ fn check_finite_lines(lines: &[Vec<Point>]) -> Result<(), Error> {
         .try_for_each(|(l, line)| check_finite(l, line))
 }
 
-fn check_triangulation(
-    lines: &[Vec<Point>],
-    tri: &LineTriangulation,
-) -> Result<(), Error> {
+fn check_triangulation(lines: &[Vec<Point>], tri: &LineTriangulation) -> Result<(), Error> {
     let mismatch = |reason: String| Err(Error::TriangulationMismatch { reason });
     let tri_lines = tri.offsets.len().saturating_sub(1);
     if tri_lines != lines.len() {

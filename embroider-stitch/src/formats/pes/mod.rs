@@ -209,11 +209,7 @@ fn write_design_header(out: &mut Vec<u8>, name: &str, threads: &[Thread]) {
 /// (flag 1, from the last stitch to the jump's end) with their block's colour code (`codes`,
 /// one per block), positions relative to the design's lower-left corner, then the list of
 /// colour switches. Returns the number of colour switches.
-fn write_sew_segments(
-    out: &mut Vec<u8>,
-    m: &Machine<'_>,
-    codes: &[u16],
-) -> Result<usize, Error> {
+fn write_sew_segments(out: &mut Vec<u8>, m: &Machine<'_>, codes: &[u16]) -> Result<usize, Error> {
     let (min_x, min_y, max_x, max_y) = m.bounds;
     let (width, height) = (max_x - min_x, max_y - min_y);
     put_string16(out, "CEmbOne");

@@ -73,33 +73,30 @@ impl<T: Copy, O: Offset> Csr<T, O> {
     /// Groups `(row, value)` pairs by row, keeping their order within each row: a stable
     /// counting sort, linear in the pairs. `pairs` is iterated up to three times (count,
     /// first value, fill) and must yield the same pairs each time; every row is below
-    /// `n_rows`.
+    /// `n_rows`. Where making the pairs costs more than counting them, [`CsrCounter`] takes
+    /// the two passes from the caller.
     pub fn from_pairs<I>(n_rows: usize, pairs: I) -> Csr<T, O>
     where
         I: IntoIterator<Item = (usize, T)>,
         I::IntoIter: Clone,
     {
         let pairs = pairs.into_iter();
-        // Count each row into the slot after it, then prefix sums: offsets[r] is where row r
-        // starts.
-        let mut offsets = vec![O::ZERO; n_rows + 1];
+        let mut counter = CsrCounter::new(n_rows);
         for (r, _) in pairs.clone() {
-            bump(&mut offsets[r + 1]);
+            counter.count(r);
         }
-        prefix_sums(&mut offsets);
-        // Fill: each pair goes to the next free place of its row. The first value stands in
-        // for the places not written yet (all are written by the end).
-        let total = offsets[n_rows].to_usize();
-        let mut values = match pairs.clone().next() {
-            Some((_, first)) => vec![first; total],
-            None => Vec::new(),
+        // The first value stands in for the places not written yet.
+        let Some((_, first)) = pairs.clone().next() else {
+            return Csr {
+                offsets: vec![O::ZERO; n_rows + 1],
+                values: Vec::new(),
+            };
         };
-        let mut next = offsets.clone();
+        let mut filler = counter.filler(first);
         for (r, v) in pairs {
-            values[next[r].to_usize()] = v;
-            bump(&mut next[r]);
+            filler.put(r, v);
         }
-        Csr { offsets, values }
+        filler.finish()
     }
 
     /// Rows from `(row, value)` pairs already in row order (rows non-decreasing, each below
@@ -187,6 +184,88 @@ impl<T, O: Offset> Csr<T, O> {
     }
 }
 
+/// The counting pass of a [`Csr`] built in two passes that the caller writes: count every
+/// value's row, then [`CsrCounter::filler`] and put the values, rows in the same order as
+/// counted (their order within each row is kept).
+///
+/// ```
+/// use embroider_core::csr::{Csr, CsrCounter};
+///
+/// let edges = [(0, 2), (1, 2)];
+/// let mut counter: CsrCounter<u32> = CsrCounter::new(3);
+/// for &(a, b) in &edges {
+///     counter.count(a);
+///     counter.count(b);
+/// }
+/// let mut filler = counter.filler(0);
+/// for &(a, b) in &edges {
+///     filler.put(a, b);
+///     filler.put(b, a);
+/// }
+/// let neighbours: Csr<usize, u32> = filler.finish();
+/// assert_eq!(neighbours.row(2), &[0, 1]);
+/// ```
+#[derive(Debug, Clone)]
+pub struct CsrCounter<O = usize> {
+    /// Row `r`'s count at `r + 1`.
+    offsets: Vec<O>,
+}
+
+impl<O: Offset> CsrCounter<O> {
+    /// No values yet in `n_rows` rows.
+    pub fn new(n_rows: usize) -> CsrCounter<O> {
+        CsrCounter {
+            offsets: vec![O::ZERO; n_rows + 1],
+        }
+    }
+
+    /// One more value in row `row`.
+    #[inline]
+    pub fn count(&mut self, row: usize) {
+        bump(&mut self.offsets[row + 1]);
+    }
+
+    /// The filling pass; `stand_in` holds the places until their values are put.
+    pub fn filler<T: Copy>(mut self, stand_in: T) -> CsrFiller<T, O> {
+        // Prefix sums of the counts: offsets[r] is where row r starts.
+        prefix_sums(&mut self.offsets);
+        let total = self.offsets[self.offsets.len() - 1].to_usize();
+        CsrFiller {
+            next: self.offsets.clone(),
+            csr: Csr {
+                offsets: self.offsets,
+                values: vec![stand_in; total],
+            },
+        }
+    }
+}
+
+/// The filling pass of a [`CsrCounter`].
+#[derive(Debug, Clone)]
+pub struct CsrFiller<T, O = usize> {
+    csr: Csr<T, O>,
+    /// The next free place of each row.
+    next: Vec<O>,
+}
+
+impl<T, O: Offset> CsrFiller<T, O> {
+    /// Puts `value` at the next free place of row `row`.
+    #[inline]
+    pub fn put(&mut self, row: usize, value: T) {
+        self.csr.values[self.next[row].to_usize()] = value;
+        bump(&mut self.next[row]);
+    }
+
+    /// The table; every counted place must have been put.
+    pub fn finish(self) -> Csr<T, O> {
+        debug_assert!(
+            self.next[..self.csr.n_rows()] == self.csr.offsets[1..],
+            "as many values put as counted in every row"
+        );
+        self.csr
+    }
+}
+
 #[inline]
 fn bump<O: Offset>(o: &mut O) {
     *o = O::from_usize(o.to_usize() + 1);
@@ -211,6 +290,29 @@ mod tests {
         assert_eq!(c.values(), &[5, 9, 7, 2, 7]);
         assert_eq!(c.row(3), &[7, 2, 7]);
         assert_eq!(c.len(), 5);
+    }
+
+    #[test]
+    fn two_passes_by_the_caller() {
+        // Each edge in both rows, as an adjacency list is built.
+        let edges = [(0usize, 3u32), (2, 3), (0, 2)];
+        let mut counter: CsrCounter<u32> = CsrCounter::new(4);
+        for &(a, b) in &edges {
+            counter.count(a);
+            counter.count(b as usize);
+        }
+        let mut filler = counter.filler(u32::MAX);
+        for &(a, b) in &edges {
+            filler.put(a, b);
+            filler.put(b as usize, a as u32);
+        }
+        let c = filler.finish();
+        let pairs = edges
+            .iter()
+            .flat_map(|&(a, b)| [(a, b), (b as usize, a as u32)]);
+        assert_eq!(c, Csr::from_pairs(4, pairs));
+        assert_eq!(c.row(3), &[0, 2]);
+        assert_eq!(c.row(1), &[] as &[u32]);
     }
 
     #[test]

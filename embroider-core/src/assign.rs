@@ -18,7 +18,7 @@
 //! the problem is solved again, until no sink can improve (warm restarts are not worth their
 //! complexity: the solve is a small part of the time).
 
-use crate::csr::Csr;
+use crate::csr::{Csr, CsrCounter};
 use crate::geom::{BBox, Point, PolylineProjection, closest_on_segment};
 use crate::grid::GridSpec;
 use std::cmp::Ordering;
@@ -218,21 +218,13 @@ impl SegmentIndex {
             .iter()
             .flat_map(|line| line.windows(2))
             .fold(0.0f64, |m, w| m.max(0.5 * (w[1] - w[0]).norm()));
-        // One entry per segment; a line of one point is one entry, segment 0, in its cell.
-        let entries = lines.iter().enumerate().flat_map(|(l, line)| {
-            let n = line.len();
-            (0..n.saturating_sub(1).max(usize::from(n == 1))).map(move |s| {
-                let at = if n == 1 {
-                    line[0]
-                } else {
-                    nalgebra::center(&line[s], &line[s + 1])
-                };
-                (cell_of(at), (l as u32, s as u32))
-            })
-        });
+        let mut counter = CsrCounter::new(ncx * ncy);
+        for_each_entry(lines, cell_of, |c, _| counter.count(c));
+        let mut filler = counter.filler((0, 0));
+        for_each_entry(lines, cell_of, |c, e| filler.put(c, e));
         SegmentIndex {
             spec,
-            entries: Csr::from_pairs(ncx * ncy, entries),
+            entries: filler.finish(),
             half_max,
         }
     }
@@ -322,6 +314,26 @@ impl SegmentIndex {
                     2 * ring
                 };
             }
+        }
+    }
+}
+
+/// Calls `f(cell, (line, segment))` for every segment of `lines` in order, `cell` the cell
+/// of its midpoint; a line of one point is one entry, segment 0, in its point's cell.
+fn for_each_entry(
+    lines: &[Vec<Point>],
+    cell_of: impl Fn(Point) -> usize,
+    mut f: impl FnMut(usize, (u32, u32)),
+) {
+    for (l, line) in lines.iter().enumerate() {
+        if line.len() == 1 {
+            f(cell_of(line[0]), (l as u32, 0));
+        }
+        for (s, w) in line.windows(2).enumerate() {
+            f(
+                cell_of(nalgebra::center(&w[0], &w[1])),
+                (l as u32, s as u32),
+            );
         }
     }
 }

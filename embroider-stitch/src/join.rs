@@ -7,7 +7,7 @@
 //! A minimum spanning tree (Kruskal, deterministic tie-breaking) is walked depth first, so
 //! every tree edge is sewn twice, out and back, as the paper says.
 
-use embroider_core::csr::Csr;
+use embroider_core::csr::{Csr, CsrCounter};
 use embroider_core::{
     BBox, DensityField, LineTriangulation, Point, Region, require_positive, require_range,
     triangulate_lines,
@@ -511,14 +511,22 @@ impl VertexGrid {
             ny,
             ids: Csr::default(),
         };
-        g.ids = Csr::from_pairs(
-            nx * ny,
-            pos.iter().enumerate().map(|(v, &p)| {
-                let (cx, cy) = g.cell_of(p);
-                (cy * nx + cx, v as u32)
-            }),
-        );
+        let mut counter = CsrCounter::new(nx * ny);
+        for &p in pos {
+            counter.count(g.index_of(p));
+        }
+        let mut filler = counter.filler(0);
+        for (v, &p) in pos.iter().enumerate() {
+            filler.put(g.index_of(p), v as u32);
+        }
+        g.ids = filler.finish();
         g
+    }
+
+    /// The index of the cell holding `p` (see [`VertexGrid::cell_of`]).
+    fn index_of(&self, p: Point) -> usize {
+        let (cx, cy) = self.cell_of(p);
+        cy * self.nx + cx
     }
 
     /// The cell holding `p`, clamped to the grid.
@@ -971,11 +979,17 @@ fn traverse(
 
 /// The spanning forest's adjacency, each vertex's neighbours ordered by (kind, neighbour).
 fn tree_adjacency(n: usize, tree: &[JoinEdge]) -> Csr<(JoinEdgeKind, u32), u32> {
-    let mut adj = Csr::from_pairs(
-        n,
-        tree.iter()
-            .flat_map(|e| [(e.a as usize, (e.kind, e.b)), (e.b as usize, (e.kind, e.a))]),
-    );
+    let mut counter = CsrCounter::new(n);
+    for e in tree {
+        counter.count(e.a as usize);
+        counter.count(e.b as usize);
+    }
+    let mut filler = counter.filler((JoinEdgeKind::Line, 0));
+    for e in tree {
+        filler.put(e.a as usize, (e.kind, e.b));
+        filler.put(e.b as usize, (e.kind, e.a));
+    }
+    let mut adj = filler.finish();
     for v in 0..n {
         adj.row_mut(v).sort_unstable();
     }

@@ -106,7 +106,7 @@ pub use triangulate::{LineTriangulation, VertexRef, triangulate_lines};
 #[doc(hidden)]
 pub mod internals {
     pub use crate::assign::{SparseAssignment, solve_sparse_assignment};
-    pub use crate::csr::{Csr, Offset};
+    pub use crate::csr::{Csr, CsrCounter, CsrFiller, Offset};
     pub use crate::error::{require_positive, require_range};
     #[cfg(feature = "engine")]
     pub use crate::sparse::{SpdSolver, SymmetricBuilder, adjacency, nested_dissection};

@@ -1,7 +1,7 @@
 //! Line vertices bucketed by grid cell, for the neighbour searches of the along
 //! connectors and the bridges.
 
-use embroider_core::internals::Csr;
+use embroider_core::internals::{Csr, CsrCounter};
 use embroider_core::{BBox, Point};
 
 /// Line vertices bucketed in square cells (counting sort), for the along candidates'
@@ -41,14 +41,22 @@ impl VertexGrid {
             ny,
             ids: Csr::default(),
         };
-        g.ids = Csr::from_pairs(
-            nx * ny,
-            pos.iter().enumerate().map(|(v, &p)| {
-                let (cx, cy) = g.cell_of(p);
-                (cy * nx + cx, v as u32)
-            }),
-        );
+        let mut counter = CsrCounter::new(nx * ny);
+        for &p in pos {
+            counter.count(g.index_of(p));
+        }
+        let mut filler = counter.filler(0);
+        for (v, &p) in pos.iter().enumerate() {
+            filler.put(g.index_of(p), v as u32);
+        }
+        g.ids = filler.finish();
         g
+    }
+
+    /// The index of the cell holding `p` (see [`VertexGrid::cell_of`]).
+    fn index_of(&self, p: Point) -> usize {
+        let (cx, cy) = self.cell_of(p);
+        cy * self.nx + cx
     }
 
     /// The cell holding `p`, clamped to the grid.

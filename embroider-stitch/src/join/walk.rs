@@ -4,7 +4,7 @@
 use super::bridges::nearest;
 use super::{JoinEdge, JoinEdgeKind, JoinedPath};
 use embroider_core::Point;
-use embroider_core::internals::Csr;
+use embroider_core::internals::{Csr, CsrCounter};
 
 /// Depth-first walk of the spanning forest from `root`. Every tree edge is traversed out
 /// and back (paper section 3.5) except those on the route from the root to the walk's end,
@@ -69,11 +69,17 @@ pub(super) fn traverse(
 
 /// The spanning forest's adjacency, each vertex's neighbours ordered by (kind, neighbour).
 pub(super) fn tree_adjacency(n: usize, tree: &[JoinEdge]) -> Csr<(JoinEdgeKind, u32), u32> {
-    let mut adj = Csr::from_pairs(
-        n,
-        tree.iter()
-            .flat_map(|e| [(e.a as usize, (e.kind, e.b)), (e.b as usize, (e.kind, e.a))]),
-    );
+    let mut counter = CsrCounter::new(n);
+    for e in tree {
+        counter.count(e.a as usize);
+        counter.count(e.b as usize);
+    }
+    let mut filler = counter.filler((JoinEdgeKind::Line, 0));
+    for e in tree {
+        filler.put(e.a as usize, (e.kind, e.b));
+        filler.put(e.b as usize, (e.kind, e.a));
+    }
+    let mut adj = filler.finish();
     for v in 0..n {
         adj.row_mut(v).sort_unstable();
     }

@@ -42,12 +42,14 @@
 
 mod demo;
 mod error;
+mod live;
 mod metrics;
 pub mod paths;
 mod pipeline;
 
 pub use demo::demo_document;
 pub use error::{Error, RegionError};
+pub use live::{LiveDesign, Rerun};
 pub use metrics::{
     CountsReport, HISTOGRAM_BIN_MM, HISTOGRAM_BINS, LONG_STITCH_MM, LayerReport, LayerTimings,
     RegionReport, Report, SHORT_STITCH_MM, Stats, StitchHistogram, ThreadReport, Timings,

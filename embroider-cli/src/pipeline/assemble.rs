@@ -1,7 +1,7 @@
 //! The layers of all regions into one design: the sewing order (fewer colour changes) and
 //! the design's threads and stitches.
 
-use embroider_core::Point;
+use embroider_core::{Point, Vector};
 
 use embroider_stitch::{Design, add_layer};
 
@@ -59,7 +59,7 @@ pub(super) fn assemble(
     work: &[RegionWork],
     assignment: &embroider_color::ThreadAssignment,
     params: &PipelineParams,
-) -> Result<(Design, Vec<[Point; 2]>), Error> {
+) -> Result<(Design, Vec<[Point; 2]>, Vector), Error> {
     let name = std::path::Path::new(src).file_stem().map_or_else(
         || "embroider".to_owned(),
         |s| s.to_string_lossy().into_owned(),
@@ -86,13 +86,14 @@ pub(super) fn assemble(
     out.end();
     let before = out.stitches.first().map(|s| s.pos());
     let out = out.centered();
-    if let (Some(a), Some(b)) = (before, out.stitches.first().map(|s| s.pos())) {
-        let shift = b - a;
-        for c in &mut connectors {
-            *c = [c[0] + shift, c[1] + shift];
-        }
+    let shift = match (before, out.stitches.first().map(|s| s.pos())) {
+        (Some(a), Some(b)) => b - a,
+        _ => Vector::zeros(),
+    };
+    for c in &mut connectors {
+        *c = [c[0] + shift, c[1] + shift];
     }
-    Ok((out, connectors))
+    Ok((out, connectors, shift))
 }
 
 /// Colour changes of a layer order (empty layers sew nothing and do not count).

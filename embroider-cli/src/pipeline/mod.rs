@@ -19,8 +19,8 @@ use embroider_color::{
     BudgetParams, Catalogue, LookParams, RegionLook, RgbImage, ThreadAssignment, ThreadSource,
     ToneParams, choose_threads, decode_image_named,
 };
-use embroider_core::Point;
 use embroider_core::internals::{require_positive, require_range};
+use embroider_core::{Point, Vector};
 use embroider_fields::{
     DesignOptions, ImageSource, LabelmeDesign, LabelmeDocument, StrokeFieldParams,
 };
@@ -341,6 +341,10 @@ pub struct PipelineOutput {
     /// segments in the design's coordinates (centred like it), in sewing order: for
     /// [`render_svg_with_connectors`](embroider_stitch::render_svg_with_connectors).
     pub connectors: Vec<[Point; 2]>,
+    /// The design's coordinates minus those of the document's frame
+    /// ([`LabelmeDesign`]'s mm, origin at the regions' bounding-box corner): the shift that
+    /// centred the design, to map its stitches back onto the image.
+    pub shift: Vector,
 }
 
 /// Milliseconds since `t`, for the report's timings.
@@ -391,7 +395,7 @@ pub fn convert(
 
     let t = Instant::now();
     let (order, layers) = sewing_order(&work, &assignment, params.order);
-    let (out, connectors) = assemble(&src, &layers, &work, &assignment, params)?;
+    let (out, connectors, shift) = assemble(&src, &layers, &work, &assignment, params)?;
     progress(Progress::Finished);
     let assemble_ms = ms(t);
 
@@ -416,6 +420,7 @@ pub fn convert(
         design: out,
         report,
         connectors,
+        shift,
     })
 }
 

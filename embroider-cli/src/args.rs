@@ -48,6 +48,9 @@ pub enum Command {
     Inspect(InspectArgs),
     /// List the built-in thread charts.
     Palettes(PalettesArgs),
+    /// Open a design in a local page: see the stitches over the image, move the
+    /// direction/density slider, edit strokes and outlines, save, download machine files.
+    Serve(ServeArgs),
 }
 
 /// Arguments of `convert`.
@@ -124,6 +127,49 @@ pub struct InspectArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Arguments of `serve`.
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// The Labelme JSON file; the page's Save writes it back (keeping DESIGN.json.bak).
+    pub design: PathBuf,
+    /// Port on 127.0.0.1; 0 picks a free one.
+    #[arg(long, default_value_t = 0)]
+    pub port: u16,
+    /// Open the page in the default browser.
+    #[arg(long)]
+    pub open: bool,
+    /// Longest side of the design, in mm (the page can change it).
+    #[arg(long, default_value_t = 100.0, allow_negative_numbers = true)]
+    pub size_mm: f64,
+    /// Threads: a built-in chart or exact (the page can change it).
+    #[arg(long, default_value = embroider_cli::DEFAULT_PALETTE)]
+    pub palette: String,
+    /// No hints on stderr (the URL is still printed on stdout).
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+impl ServeArgs {
+    /// The options the design opens with, validated.
+    pub fn params(&self) -> anyhow::Result<PipelineParams> {
+        let palette = match self.palette.as_str() {
+            "exact" => Palette::Exact,
+            name if Catalogue::builtin(name).is_some() => Palette::Builtin(name.to_owned()),
+            other => {
+                return Err(usage(format!(
+                    "{other}: serve takes a built-in chart ({}) or exact",
+                    BUILTIN_CATALOGUES.join(", ")
+                )));
+            }
+        };
+        let params = PipelineParams::default()
+            .with_size_mm(self.size_mm)
+            .with_palette(palette);
+        validate(&params, &self.design.display().to_string())?;
+        Ok(params)
+    }
 }
 
 /// Arguments of `palettes`.

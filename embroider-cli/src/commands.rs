@@ -15,7 +15,9 @@ use embroider_stitch::{
 };
 use serde_json::json;
 
-use crate::args::{Cli, Command, ConvertArgs, DemoArgs, InspectArgs, PalettesArgs, usage};
+use crate::args::{
+    Cli, Command, ConvertArgs, DemoArgs, InspectArgs, PalettesArgs, ServeArgs, usage,
+};
 use crate::output::{
     MAX_DESIGN_BYTES, MAX_MACHINE_BYTES, Outputs, check_folder, check_input, outln,
 };
@@ -28,6 +30,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Demo(a) => run_demo(&a),
         Command::Inspect(a) => run_inspect(&a),
         Command::Palettes(a) => run_palettes(&a),
+        Command::Serve(a) => run_serve(&a),
     }
 }
 
@@ -599,4 +602,49 @@ fn run_palettes(a: &PalettesArgs) -> anyhow::Result<()> {
         outln!("also: exact (the image's own colours) or a palette file (.gpl or .csv)")?;
     }
     Ok(())
+}
+
+fn run_serve(a: &ServeArgs) -> anyhow::Result<()> {
+    use embroider_cli::serve::{ServeOptions, Server};
+    let params = a.params()?;
+    check_input(&a.design, MAX_DESIGN_BYTES, "a design")?;
+    let server = Server::open(
+        ServeOptions::new(&a.design)
+            .with_port(a.port)
+            .with_params(params),
+    )?;
+    let url = server.url();
+    outln!("{url}")?;
+    crate::output::flush_stdout()?;
+    if !a.quiet {
+        eprintln!(
+            "embroider: serving {} at {url} (only from this machine); Ctrl-C stops",
+            a.design.display()
+        );
+    }
+    if a.open
+        && let Err(e) = open_browser(&url)
+    {
+        eprintln!("embroider: could not open a browser ({e}); open {url} yourself");
+    }
+    Ok(server.run()?)
+}
+
+/// Starts the system's browser on `url`, without waiting for it.
+fn open_browser(url: &str) -> std::io::Result<()> {
+    let mut cmd = if cfg!(target_os = "macos") {
+        std::process::Command::new("open")
+    } else if cfg!(windows) {
+        let mut c = std::process::Command::new("cmd");
+        c.args(["/C", "start", ""]);
+        c
+    } else {
+        std::process::Command::new("xdg-open")
+    };
+    cmd.arg(url)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .map(drop)
 }

@@ -78,6 +78,24 @@ pub enum Error {
         /// The stage that failed and its error (boxed: it keeps [`Error`] small).
         source: Box<RegionError>,
     },
+    /// A file could not be read, written or renamed (`embroider serve`'s save).
+    #[error("{}: cannot {action}: {source}", .path.display())]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What was being done: `write`, `rename`, `back up`, ...
+        action: &'static str,
+        /// The system's error.
+        source: std::io::Error,
+    },
+    /// The server could not listen on its address (`embroider serve`).
+    #[error("cannot listen on {addr}: {source}")]
+    Listen {
+        /// The address, `127.0.0.1:PORT`.
+        addr: String,
+        /// The system's error.
+        source: std::io::Error,
+    },
     /// A bug: a region worker panicked.
     #[error("{source_name}: internal error: a region worker panicked")]
     Panicked {
@@ -129,5 +147,56 @@ fn stitch_count(n: f64) -> String {
         format!("about {:.1} M stitches", n / 1e6)
     } else {
         format!("about {} stitches", (n / 1000.0).round() as u64 * 1000)
+    }
+}
+
+/// The error and its causes on one line, each cause once: many library errors already quote
+/// their source in their own message, so a cause whose text is already there is skipped.
+/// What the `embroider` binary prints after `embroider: ` and what `embroider serve`'s page
+/// shows for a refused edit.
+pub fn one_line(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut line = String::new();
+    let mut cause = Some(e);
+    while let Some(c) = cause {
+        let text = c.to_string();
+        if !line.contains(&text) {
+            if !line.is_empty() {
+                line.push_str(": ");
+            }
+            line.push_str(&text);
+        }
+        cause = c.source();
+    }
+    let line = line.replace(['\n', '\r'], " ");
+    // A last guard: the messages quote user values already shortened, but never print an
+    // unbounded line.
+    embroider_fields::internals::shorten_to(&line, 2000).into_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_cause_is_printed_once() {
+        // A library error that quotes its source and also returns it from `source()`.
+        let io = std::io::Error::from(std::io::ErrorKind::IsADirectory);
+        let e = embroider_color::Error::PaletteIo {
+            file: "p.csv".into(),
+            source: io,
+        };
+        let line = one_line(&e);
+        assert_eq!(line.matches("directory").count(), 1, "{line}");
+        assert!(line.starts_with("cannot read palette p.csv: "), "{line}");
+    }
+
+    #[test]
+    fn causes_not_yet_quoted_are_kept() {
+        let e = Error::Io {
+            path: "out.json".into(),
+            action: "write",
+            source: std::io::Error::other("disk on fire"),
+        };
+        assert_eq!(one_line(&e), "out.json: cannot write: disk on fire");
     }
 }

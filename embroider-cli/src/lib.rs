@@ -46,9 +46,11 @@ mod live;
 mod metrics;
 pub mod paths;
 mod pipeline;
+#[cfg(feature = "serve")]
+pub mod serve;
 
 pub use demo::demo_document;
-pub use error::{Error, RegionError};
+pub use error::{Error, RegionError, one_line};
 pub use live::{LiveDesign, Rerun};
 pub use metrics::{
     CountsReport, HISTOGRAM_BIN_MM, HISTOGRAM_BINS, LONG_STITCH_MM, LayerReport, LayerTimings,

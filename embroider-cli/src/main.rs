@@ -36,24 +36,9 @@ fn main() -> ExitCode {
     }
 }
 
-/// The error and its causes on one line, each cause once: many library errors already quote
-/// their source in their own message, so a cause whose text is already there is skipped.
+/// [`embroider_cli::one_line`] of an `anyhow` error (its context layers are causes).
 fn one_line(e: &anyhow::Error) -> String {
-    let mut line = String::new();
-    for cause in e.chain() {
-        let text = cause.to_string();
-        if line.contains(&text) {
-            continue;
-        }
-        if !line.is_empty() {
-            line.push_str(": ");
-        }
-        line.push_str(&text);
-    }
-    let line = line.replace(['\n', '\r'], " ");
-    // A last guard: the messages quote user values already shortened, but never print an
-    // unbounded line.
-    embroider_fields::internals::shorten_to(&line, 2000).into_owned()
+    embroider_cli::one_line(e.as_ref())
 }
 
 #[cfg(test)]
@@ -61,23 +46,7 @@ mod tests {
     use super::one_line;
 
     #[test]
-    fn each_cause_is_printed_once() {
-        // A library error that quotes its source and also returns it from `source()`.
-        let io = std::io::Error::from(std::io::ErrorKind::IsADirectory);
-        let e = embroider_color::Error::PaletteIo {
-            file: "p.csv".into(),
-            source: io,
-        };
-        let line = one_line(&anyhow::Error::new(e).context("threads"));
-        assert_eq!(line.matches("directory").count(), 1, "{line}");
-        assert!(
-            line.starts_with("threads: cannot read palette p.csv: "),
-            "{line}"
-        );
-    }
-
-    #[test]
-    fn causes_not_yet_quoted_are_kept() {
+    fn context_layers_are_causes() {
         let io = std::io::Error::other("disk on fire");
         let e = anyhow::Error::new(io).context("out.dst: cannot write");
         assert_eq!(one_line(&e), "out.dst: cannot write: disk on fire");

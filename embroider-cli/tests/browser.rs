@@ -116,8 +116,13 @@ fn the_page_steers_edits_saves_and_downloads_the_demo() {
     );
 
     // A vertex dragged across the leaf is refused: the message shows, the outline snaps
-    // back.
+    // back. A click on the outline selects the region and shows its vertices.
     let from = pos(&b.eval("window.embroider.clientPos(0, 0)"));
+    b.click_at(from.0, from.1);
+    assert_eq!(
+        b.eval("document.querySelectorAll('#handles .vertex').length"),
+        json!(48)
+    );
     let to = pos(&b.eval("window.embroider.clientPos(0, 24)"));
     b.drag(from, (to.0 - 20.0, to.1), 10);
     idle(&mut b);
@@ -210,8 +215,17 @@ fn feather_screenshot() {
     };
     let server = serve(&file, PipelineParams::default());
     b.open(server.url(), READY);
-    // Show a selected stroke end, as a user would see it while editing.
-    b.eval("document.querySelector('#handles .end').dispatchEvent(new PointerEvent('pointerdown', {bubbles: true})); true");
+    // A selected outline with its vertices, as a user sees it while editing: a click on the
+    // outline of the largest region.
+    let at = b.eval(
+        "(() => { const s = window.embroider.state.shapes.filter((s) => s.role === 'region')\
+         .sort((a, b) => b.points.length - a.points.length)[0]; \
+         return window.embroider.clientPos(s.index, Math.floor(s.points.length / 3)); })()",
+    );
+    let (x, y) = pos(&at);
+    b.click_at(x, y);
+    // And one slider move, so that the header shows its round trip.
+    slide(&mut b, 0.4);
     idle(&mut b);
     let png = b.screenshot();
     let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/images/serve.png");

@@ -276,6 +276,10 @@ fn strokes_vertices_and_regions_are_added_and_deleted() {
     assert_eq!(shapes[9]["label"], "direction-3");
     assert_eq!(s["regions"].as_array().unwrap().len(), 3);
     assert!(s["rerun"]["traced"].as_array().unwrap().contains(&json!(3)));
+    // And deleted again, with its stroke.
+    let s = ok(r#"{"op": "delete_region", "region": 3}"#);
+    assert_eq!(s["shapes"].as_array().unwrap().len(), 8);
+    assert_eq!(s["regions"].as_array().unwrap().len(), 2);
 }
 
 #[test]

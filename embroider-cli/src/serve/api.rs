@@ -201,6 +201,8 @@ enum Edit {
     },
     /// Delete a shape (a stroke, or a region).
     DeleteShape { shape: usize },
+    /// Delete `region-N` and its strokes `direction-N`.
+    DeleteRegion { region: u32 },
     /// A new region `region-N`, N the next free number, with a first stroke `direction-N`
     /// (the pipeline needs one per region): `stroke`, or across the outline's longest
     /// extent.
@@ -383,6 +385,14 @@ fn apply(doc: &LabelmeDocument, edit: Edit) -> Result<LabelmeDocument, ApiError>
         Edit::DeleteShape { shape } => {
             shape_mut(&mut doc, shape)?;
             doc.shapes.remove(shape);
+        }
+        Edit::DeleteRegion { region } => {
+            region_outline(&doc, region)
+                .ok_or_else(|| ApiError::edit(format!("region-{region}: no such region")))?;
+            doc.shapes.retain(|s| {
+                !matches!(ShapeRole::parse(&s.label),
+                    Ok(ShapeRole::Region(n) | ShapeRole::Direction(n)) if n == region)
+            });
         }
         Edit::AddRegion { points, stroke } => {
             let points = coordinates(points, 3, "an outline")?;

@@ -239,7 +239,11 @@ impl Browser {
             "(() => {{ const r = document.querySelector({selector:?}).getBoundingClientRect(); \
              return [r.x + r.width / 2, r.y + r.height / 2]; }})()"
         ));
-        let (x, y) = (r[0].as_f64().unwrap(), r[1].as_f64().unwrap());
+        self.click_at(r[0].as_f64().unwrap(), r[1].as_f64().unwrap());
+    }
+
+    /// A left click at `(x, y)` in the window.
+    pub fn click_at(&mut self, x: f64, y: f64) {
         self.mouse("mouseMoved", x, y, 0);
         self.mouse("mousePressed", x, y, 1);
         self.mouse("mouseReleased", x, y, 0);

@@ -15,7 +15,8 @@ let mode = "select";
 let selected = null; // {kind: "stroke", shape} | {kind: "vertex", shape, point} | {kind: "region", shape}
 let box = { x: 0, y: 0, w: 1, h: 1 }; // the SVG's viewBox
 let queue = Promise.resolve();
-let pending = 0;
+let pending = 0; // requests in flight
+let changing = 0; // changes not yet drawn and timed
 
 // ---- requests -------------------------------------------------------------------------
 
@@ -47,6 +48,7 @@ const frame = () => new Promise((resolve) => requestAnimationFrame(() => resolve
 
 /// A change sent to the server, timed from `t0` (the release) to the new stitches drawn.
 async function change(kind, url, body, t0 = performance.now()) {
+  changing++;
   try {
     const next = await request("POST", url, body);
     showError(null);
@@ -63,13 +65,15 @@ async function change(kind, url, body, t0 = performance.now()) {
     showError(e.message);
     render(state); // the refused edit snaps back
     return false;
+  } finally {
+    changing--;
   }
 }
 
 window.embroider = {
   get state() { return state; },
   /// Resolves when no request is in flight.
-  idle: async () => { for (;;) { await queue; await frame(); if (pending === 0) return; } },
+  idle: async () => { for (;;) { await queue; await frame(); if (pending === 0 && changing === 0) return; } },
   /// A handle's position in the window (CSS px), for tests that drag it.
   clientPos(shape, point) {
     const [x, y] = state.shapes[shape].points[point];
@@ -139,7 +143,11 @@ function drawShapes(s) {
       el("polygon", { class: "halo", points: pts(sh.points) }, g);
       el("polygon", { class: "outline" + (sel ? " selected" : ""), points: pts(sh.points) }, g);
       const hit = el("polygon", { class: "outline-hit", points: pts(sh.points), "data-shape": sh.index }, g);
-      hit.addEventListener("dblclick", (e) => insertVertex(e, sh));
+      hit.addEventListener("pointerdown", (e) => {
+        if (mode !== "select" || e.button !== 0) return;
+        e.stopPropagation();
+        if (!selected || selected.shape !== sh.index) select({ kind: "region", shape: sh.index });
+      });
       const c = centroid(sh.points);
       const t = el("text", { class: "label", x: c[0], y: c[1], "text-anchor": "middle" }, g);
       t.textContent = sh.label;
@@ -161,6 +169,8 @@ function drawShapes(s) {
   const r = handleRadius();
   for (const sh of s.shapes) {
     if (sh.role !== "region" && sh.role !== "direction") continue;
+    // An outline's vertices show once it is selected (a traced outline has hundreds).
+    if (sh.role === "region" && !(selected && selected.shape === sh.index)) continue;
     const last = sh.points.length - 1;
     sh.points.forEach((p, i) => {
       if (sh.role === "direction" && i !== 0 && i !== last) return;
@@ -168,7 +178,7 @@ function drawShapes(s) {
         (selected.kind === "stroke" || (selected.kind === "vertex" && selected.point === i));
       const c = el("circle", {
         class: `handle ${sh.role === "region" ? "vertex" : "end"}${isSel ? " selected" : ""}`,
-        cx: p[0], cy: p[1], r: sh.role === "region" ? r * 0.8 : r,
+        cx: p[0], cy: p[1], r: sh.role === "region" ? r * 0.75 : r,
         "data-shape": sh.index, "data-point": i,
       }, h);
       c.addEventListener("pointerdown", (e) => startDrag(e, sh, i, c));
@@ -189,7 +199,7 @@ function centroid(points) {
 function thread(t) {
   if (!t) return "";
   const name = t.name ? ` ${esc(t.name)}` : "";
-  return `<div class="thread"><span class="swatch" style="background:${esc(t.hex)}"></span>` +
+  return `<div class="thread"><span class="swatch" data-hex="${esc(t.hex)}"></span>` +
     `<span>${esc(t.code)}${name}<br><small>${esc(t.brand)} · ${esc(t.hex)}</small></span></div>`;
 }
 
@@ -219,6 +229,8 @@ function drawPanel(s) {
       `<td>${thread(r.background)}${r.foreground ? thread(r.foreground) : ""}</td>` +
       `<td class="num">${fmt(r.predicted_delta_e, 1)}</td><td class="num">${r.stitches.toLocaleString("en-US")}</td></tr>`;
   }).join("");
+  // Colours through the CSSOM: the page's policy forbids inline style attributes.
+  for (const sw of body.querySelectorAll(".swatch")) sw.style.backgroundColor = sw.dataset.hex;
 
   const t = s.totals;
   const minutes = t.sewing_minutes;
@@ -274,7 +286,7 @@ function setBox(b) {
   box = b;
   view.setAttribute("viewBox", `${b.x} ${b.y} ${b.w} ${b.h}`);
   const r = handleRadius();
-  for (const c of $("handles").children) c.setAttribute("r", c.classList.contains("vertex") ? r * 0.8 : r);
+  for (const c of $("handles").children) c.setAttribute("r", c.classList.contains("vertex") ? r * 0.75 : r);
 }
 
 function fit() {
@@ -284,10 +296,10 @@ function fit() {
   setBox({ x: -pad, y: -pad, w: width + 2 * pad, h: height + 2 * pad });
 }
 
-/// Handles stay about 6 screen pixels in radius at any zoom.
+/// Handles stay about 4.5 screen pixels in radius at any zoom.
 function handleRadius() {
   const m = view.getScreenCTM();
-  return m && m.a > 0 ? 6 / m.a : 6;
+  return m && m.a > 0 ? 4.5 / m.a : 4.5;
 }
 
 function toImage(e) {
@@ -310,7 +322,7 @@ function select(s) {
 }
 
 function canDelete() {
-  return !!selected && (selected.kind === "stroke" || selected.kind === "vertex");
+  return !!selected;
 }
 
 function startDrag(e, sh, i, handle) {
@@ -318,7 +330,7 @@ function startDrag(e, sh, i, handle) {
   e.stopPropagation();
   e.preventDefault();
   selected = sh.role === "region" ? { kind: "vertex", shape: sh.index, point: i } : { kind: "stroke", shape: sh.index };
-  handle.setPointerCapture(e.pointerId);
+  try { handle.setPointerCapture(e.pointerId); } catch { /* a synthetic event has no pointer to capture */ }
   const start = toImage(e);
   const orig = sh.points[i];
   const points = sh.points.map((p) => p.slice());
@@ -352,9 +364,11 @@ function startDrag(e, sh, i, handle) {
   $("delete").disabled = !canDelete();
 }
 
-function insertVertex(e, sh) {
-  if (mode !== "select") return;
-  e.stopPropagation();
+/// A double-click near an edge of the selected outline inserts a vertex there.
+function insertVertex(e) {
+  if (!selected || selected.kind === "stroke") return;
+  const sh = state.shapes[selected.shape];
+  if (!sh || sh.role !== "region") return;
   const p = toImage(e);
   let best = 0, bestD = Infinity;
   for (let i = 0; i < sh.points.length; i++) {
@@ -362,6 +376,7 @@ function insertVertex(e, sh) {
     const d = segmentDistance(p, a, b);
     if (d < bestD) { bestD = d; best = i; }
   }
+  if (bestD * view.getScreenCTM().a > 10) return;
   const at = p.map((v) => Math.round(v * 100) / 100);
   selected = { kind: "vertex", shape: sh.index, point: best + 1 };
   change("vertex", "/api/edit", { op: "insert_point", shape: sh.index, before: best + 1, at });
@@ -379,7 +394,10 @@ function deleteSelected() {
   const s = selected;
   selected = null;
   if (s.kind === "stroke") change("delete", "/api/edit", { op: "delete_shape", shape: s.shape });
-  else change("delete", "/api/edit", { op: "delete_point", shape: s.shape, point: s.point });
+  else if (s.kind === "vertex") {
+    selected = { kind: "region", shape: s.shape };
+    change("delete", "/api/edit", { op: "delete_point", shape: s.shape, point: s.point });
+  } else change("delete", "/api/edit", { op: "delete_region", region: state.shapes[s.shape].number });
 }
 
 function inside(poly, p) {
@@ -472,7 +490,9 @@ view.addEventListener("pointermove", (e) => {
 });
 
 view.addEventListener("dblclick", (e) => {
-  if (mode === "region") { e.preventDefault(); finishRegion(); }
+  e.preventDefault();
+  if (mode === "region") finishRegion();
+  else if (mode === "select") insertVertex(e);
 });
 
 function finishRegion() {

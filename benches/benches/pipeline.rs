@@ -3,7 +3,7 @@
 //! and a preview within 1.0 s), with the four writers and the PNG preview.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use embroider_cli::{PipelineParams, convert, demo_document};
+use embroider_cli::{LiveDesign, PipelineParams, convert, demo_document};
 use embroider_stitch::{Format, PreviewParams, write_png};
 use std::hint::black_box;
 
@@ -40,5 +40,53 @@ fn pipeline(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, pipeline);
+/// `LiveDesign`, what `embroider serve` runs on each change: a slider move (every layer
+/// re-solved from its cached lines) and a stroke edit (its region traced again), each
+/// alternating between two states so that every iteration is a real change.
+fn live(c: &mut Criterion) {
+    let mut g = c.benchmark_group("live");
+    g.sample_size(10);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/fixtures/feather/feather.json");
+    let (name, doc, params) = match embroider_fields::LabelmeDocument::from_path(&path) {
+        Ok(doc) => (
+            "feather-99mm",
+            doc,
+            PipelineParams::default().with_size_mm(99.0),
+        ),
+        Err(_) => (
+            "demo",
+            demo_document().expect("the demo design builds"),
+            PipelineParams::default(),
+        ),
+    };
+    let mut live = LiveDesign::new(doc.clone(), params.clone()).expect("the design converts");
+    let mut flip = false;
+    g.bench_function(format!("{name}/slider"), |b| {
+        b.iter(|| {
+            flip = !flip;
+            let t = if flip { 0.3 } else { 0.5 };
+            live.set_params(params.clone().with_trade_off(t)).unwrap()
+        })
+    });
+    // The first stroke's end moved by 2 % of the image's width and back.
+    let stroke = doc
+        .shapes
+        .iter()
+        .position(|s| s.label.starts_with("direction-"))
+        .expect("the design has a stroke");
+    let mut moved = doc.clone();
+    let dx = 0.02 * f64::from(doc.image_width.unwrap_or(500));
+    moved.shapes[stroke].points[0][0] += dx;
+    g.bench_function(format!("{name}/stroke-edit"), |b| {
+        b.iter(|| {
+            flip = !flip;
+            let d = if flip { &moved } else { &doc };
+            live.set_document(d.clone()).unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, pipeline, live);
 criterion_main!(benches);

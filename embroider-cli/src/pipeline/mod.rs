@@ -32,12 +32,13 @@ use crate::Error;
 use crate::metrics::{Report, Timings};
 
 mod assemble;
-mod region;
+pub(crate) mod region;
 mod report;
 
 use assemble::{assemble, sewing_order};
-use region::{RegionPrep, foreground_work, prepare_region, run_regions};
-use report::{build_report, design_warnings};
+use region::{RegionPrep, RegionWork, foreground_work, prepare_region, run_regions};
+use report::build_report;
+pub(crate) use report::design_warnings;
 
 /// The built-in chart [`Palette::default`] names: the one that gave the lowest predicted
 /// colour error on the test designs (table in `docs/color.md`).
@@ -348,7 +349,7 @@ pub struct PipelineOutput {
 }
 
 /// Milliseconds since `t`, for the report's timings.
-fn ms(t: Instant) -> f64 {
+pub(crate) fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
@@ -360,27 +361,43 @@ pub fn convert(
     params: &PipelineParams,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<PipelineOutput, Error> {
+    Ok(run(doc, params, progress, false)?.0)
+}
+
+/// The state of a conversion that a live design ([`crate::LiveDesign`]) re-uses: the
+/// inputs, every region's work (with `keep`, the factored regularisers and fields too)
+/// and the threads.
+pub(crate) struct Session {
+    pub(crate) inputs: Inputs,
+    pub(crate) work: Vec<RegionWork>,
+    pub(crate) assignment: ThreadAssignment,
+}
+
+/// [`convert`], keeping what a live design needs with `keep`.
+pub(crate) fn run(
+    doc: &LabelmeDocument,
+    params: &PipelineParams,
+    progress: &mut dyn FnMut(Progress),
+    keep: bool,
+) -> Result<(PipelineOutput, Session), Error> {
     let start = Instant::now();
     let src = doc.source_name().to_owned();
-    let Inputs {
-        design,
-        catalogue,
-        image,
-        warnings,
-    } = read_inputs(doc, params, &src)?;
+    let inputs = read_inputs(doc, params, &src)?;
     let read_ms = ms(start);
+    let design = &inputs.design;
     progress(Progress::Started {
         regions: design.regions.len(),
     });
 
     // Phase 1: colours, field and background layer of every region, in parallel.
     let t = Instant::now();
-    let prep = prepare_regions(&design, &image, params, &src)?;
+    let prep = prepare_regions(design, &inputs.image, params, &src, keep)?;
     let prep_ms = ms(t);
 
     // Phase 2: threads for all regions jointly, by their predicted look.
     let t = Instant::now();
-    let assignment = design_threads(&prep, catalogue.as_ref(), params, &src)?;
+    let looks: Vec<&RegionLook> = prep.iter().map(|p| &p.look).collect();
+    let assignment = design_threads(&looks, inputs.catalogue.as_ref(), params, &src)?;
     let threads_ms = ms(t);
     progress(Progress::ThreadsChosen {
         threads: assignment.threads.len(),
@@ -389,69 +406,86 @@ pub fn convert(
     // Phase 3: every foreground, its tone from the threads it is mixed with.
     let t = Instant::now();
     let work = run_regions(&design.regions, prep, &src, progress, |r, p, k| {
-        foreground_work(r, p, &assignment, k, &design.transform, params)
+        foreground_work(r, p, &assignment, k, &design.transform, params, keep)
     })?;
     let regions_ms = prep_ms + ms(t);
 
-    let t = Instant::now();
-    let (order, layers) = sewing_order(&work, &assignment, params.order);
-    let (out, connectors, shift) = assemble(&src, &layers, &work, &assignment, params)?;
-    progress(Progress::Finished);
-    let assemble_ms = ms(t);
-
-    let report = build_report(
-        &src,
-        params,
-        &design.regions,
+    let session = Session {
+        inputs,
         work,
-        &assignment,
-        order,
-        &out,
-        warnings,
-        Timings {
-            read_ms,
-            regions_ms,
-            threads_ms,
-            assemble_ms,
-            total_ms: ms(start),
-        },
-    );
-    Ok(PipelineOutput {
-        design: out,
-        report,
-        connectors,
-        shift,
-    })
+        assignment,
+    };
+    let timings = Timings {
+        read_ms,
+        regions_ms,
+        threads_ms,
+        ..Timings::default()
+    };
+    let out = session.output(params, timings, start, progress)?;
+    Ok((out, session))
+}
+
+impl Session {
+    /// The layers in sewing order into one design, and its report.
+    pub(crate) fn output(
+        &self,
+        params: &PipelineParams,
+        mut timings: Timings,
+        start: Instant,
+        progress: &mut dyn FnMut(Progress),
+    ) -> Result<PipelineOutput, Error> {
+        let t = Instant::now();
+        let src = &self.inputs.design.source_name;
+        let (order, layers) = sewing_order(&self.work, &self.assignment, params.order);
+        let (out, connectors, shift) =
+            assemble(src, &layers, &self.work, &self.assignment, params)?;
+        progress(Progress::Finished);
+        timings.assemble_ms = ms(t);
+        timings.total_ms = ms(start);
+        let report = build_report(
+            src,
+            params,
+            &self.inputs.design.regions,
+            &self.work,
+            &self.assignment,
+            order,
+            &out,
+            self.inputs.warnings.clone(),
+            timings,
+        );
+        Ok(PipelineOutput {
+            design: out,
+            report,
+            connectors,
+            shift,
+        })
+    }
 }
 
 /// What [`convert`] reads before any work: the design in mm, the palette, the decoded image and
 /// the warnings about how the regions meet the image.
-struct Inputs {
-    design: LabelmeDesign,
-    catalogue: Option<Catalogue>,
-    image: RgbImage,
-    warnings: Vec<String>,
+pub(crate) struct Inputs {
+    pub(crate) design: LabelmeDesign,
+    pub(crate) catalogue: Option<Catalogue>,
+    pub(crate) image: RgbImage,
+    pub(crate) warnings: Vec<String>,
 }
 
 /// Validates the parameters, converts the document to mm, resolves the palette (a misspelt
 /// name or a bad file fails at once), refuses work over the memory budget and decodes the
 /// image: everything that can fail on the user's input before a region is touched.
-fn read_inputs(doc: &LabelmeDocument, params: &PipelineParams, src: &str) -> Result<Inputs, Error> {
+pub(crate) fn read_inputs(
+    doc: &LabelmeDocument,
+    params: &PipelineParams,
+    src: &str,
+) -> Result<Inputs, Error> {
     params.validate().map_err(|e| Error::Params {
         source_name: src.to_owned(),
         source: Box::new(e),
     })?;
     let design = doc.to_design(&DesignOptions::DEFAULT.with_size_mm(params.size_mm))?;
     let catalogue = params.palette.catalogue()?;
-    let work = estimate_work(&design, params);
-    if work.bytes > params.memory_budget_bytes as f64 {
-        return Err(Error::TooMuchWork {
-            source_name: src.to_owned(),
-            bytes: work.bytes,
-            stitches: work.stitches,
-            budget_bytes: params.memory_budget_bytes,
-        });
-    }
+    check_work(&design, params, src)?;
     let bytes = design.image_bytes()?;
     let what = match &design.image {
         ImageSource::File(p) => p.display().to_string(),
@@ -471,6 +505,24 @@ fn read_inputs(doc: &LabelmeDocument, params: &PipelineParams, src: &str) -> Res
     })
 }
 
+/// Refuses a design whose [`WorkEstimate`] is over the memory budget.
+pub(crate) fn check_work(
+    design: &LabelmeDesign,
+    params: &PipelineParams,
+    src: &str,
+) -> Result<(), Error> {
+    let work = estimate_work(design, params);
+    if work.bytes > params.memory_budget_bytes as f64 {
+        return Err(Error::TooMuchWork {
+            source_name: src.to_owned(),
+            bytes: work.bytes,
+            stitches: work.stitches,
+            budget_bytes: params.memory_budget_bytes,
+        });
+    }
+    Ok(())
+}
+
 /// Phase 1 of [`convert`]: colours, field and background layer of every region, in
 /// parallel; the first failing region (in label order) is the error.
 fn prepare_regions(
@@ -478,15 +530,18 @@ fn prepare_regions(
     image: &RgbImage,
     params: &PipelineParams,
     src: &str,
+    keep: bool,
 ) -> Result<Vec<RegionPrep>, Error> {
     design
         .regions
         .par_iter()
         .map(|r| {
-            prepare_region(r, image, &design.transform, params).map_err(|source| Error::Region {
-                source_name: src.to_owned(),
-                label: r.label.clone(),
-                source: Box::new(source),
+            prepare_region(r, image, &design.transform, params, keep).map_err(|source| {
+                Error::Region {
+                    source_name: src.to_owned(),
+                    label: r.label.clone(),
+                    source: Box::new(source),
+                }
             })
         })
         .collect::<Vec<Result<RegionPrep, Error>>>()
@@ -496,8 +551,8 @@ fn prepare_regions(
 
 /// Phase 2 of [`convert`]: the threads of all regions chosen jointly by their predicted look,
 /// within the thread budget.
-fn design_threads(
-    prep: &[RegionPrep],
+pub(crate) fn design_threads(
+    looks: &[&RegionLook],
     catalogue: Option<&Catalogue>,
     params: &PipelineParams,
     src: &str,
@@ -507,7 +562,7 @@ fn design_threads(
         None => ThreadSource::Exact,
     };
     let budget = BudgetParams::DEFAULT.with_max_threads(params.max_threads);
-    let looks: Vec<RegionLook> = prep.iter().map(|p| p.look.clone()).collect();
+    let looks: Vec<RegionLook> = looks.iter().map(|&l| l.clone()).collect();
     choose_threads(&looks, source, &budget).map_err(|source| Error::Threads {
         source_name: src.to_owned(),
         source: Box::new(source),

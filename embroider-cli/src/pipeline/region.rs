@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use embroider_color::{Prediction, RegionLook, RgbImage, ThreadColor as _};
+use embroider_color::{Color, Prediction, RegionLook, RgbImage, ThreadColor as _};
 use embroider_core::{
     DensityField, DirectionField, EngineParams, Point, Region, RegularizeParams, Regularizer,
     Rotated, Weights, streamlines,
@@ -22,37 +22,70 @@ use crate::{Error, RegionError};
 use super::{PipelineParams, Progress, ms};
 
 /// One layer of one region, before threads are chosen.
-pub(super) struct LayerWork {
+pub(crate) struct LayerWork {
     /// The needle points of each continuous run, in sewing order.
-    pub(super) needles: Vec<Vec<Point>>,
+    pub(crate) needles: Vec<Vec<Point>>,
     /// The connectors of the joined path, as segments.
-    pub(super) connectors: Vec<[Point; 2]>,
-    pub(super) report: LayerReport,
+    pub(crate) connectors: Vec<[Point; 2]>,
+    pub(crate) report: LayerReport,
+    /// For a live design ([`crate::LiveDesign`]): the factored regulariser, so that a new
+    /// trade-off re-solves without tracing again. `None` in a one-shot conversion, which
+    /// drops it before joining to keep the peak memory down.
+    pub(crate) kept: Option<KeptLayer>,
+}
+
+/// What re-solving a layer for new weights needs (see [`LayerWork::kept`]).
+pub(crate) struct KeptLayer {
+    regularizer: Regularizer,
+    /// The report as traced, before the regulariser's and later figures.
+    traced: LayerReport,
+}
+
+/// A region's background colour and foreground colour (none when it is flat).
+pub(crate) type Colors = (Color, Option<Color>);
+
+/// The colours region `k`'s threads have in `assignment`.
+pub(crate) fn region_colors(assignment: &embroider_color::ThreadAssignment, k: usize) -> Colors {
+    let a = &assignment.regions[k];
+    let color = |i: usize| assignment.catalogue.threads[i].color();
+    (color(a.background), a.foreground.map(color))
 }
 
 /// One region before threads are chosen: its colours, field and background layer (the
 /// background's lines do not depend on the threads).
-pub(super) struct RegionPrep {
-    pub(super) look: RegionLook,
-    pub(super) field: StrokeField,
-    pub(super) background: LayerWork,
-    pub(super) look_ms: f64,
-    pub(super) field_ms: f64,
+pub(crate) struct RegionPrep {
+    pub(crate) look: RegionLook,
+    pub(crate) field: StrokeField,
+    pub(crate) background: LayerWork,
+    pub(crate) look_ms: f64,
+    pub(crate) field_ms: f64,
 }
 
 /// One region's layers and predicted look.
-pub(super) struct RegionWork {
-    pub(super) prediction: Prediction,
-    pub(super) background: LayerWork,
-    pub(super) foreground: Option<LayerWork>,
-    pub(super) look_ms: f64,
-    pub(super) field_ms: f64,
+pub(crate) struct RegionWork {
+    pub(crate) prediction: Prediction,
+    pub(crate) background: LayerWork,
+    pub(crate) foreground: Option<LayerWork>,
+    pub(crate) look_ms: f64,
+    pub(crate) field_ms: f64,
+    /// For a live design: what a later change re-uses.
+    pub(crate) kept: Option<KeptRegion>,
+}
+
+/// The parts of a region a live design re-uses: its look (the threads are chosen from
+/// it), its field and the foreground's density (a re-solve joins along them again).
+pub(crate) struct KeptRegion {
+    pub(crate) look: RegionLook,
+    pub(crate) field: StrokeField,
+    pub(crate) density: Option<RasterDensity>,
+    /// The (background, foreground) colours the foreground was made for.
+    pub(crate) colors: Colors,
 }
 
 /// `f` on every region and its prepared work, in parallel, collected in region order.
 /// Progress goes through a channel to the calling thread, which owns the (not
 /// thread-safe) callback.
-pub(super) fn run_regions<F>(
+pub(crate) fn run_regions<F>(
     regions: &[DesignRegion],
     prep: Vec<RegionPrep>,
     src: &str,
@@ -101,14 +134,32 @@ where
 }
 
 /// Colours, field and background layer of one region; errors are prefixed with the
-/// stage.
-pub(super) fn prepare_region(
+/// stage. With `keep`, the background keeps its regulariser ([`LayerWork::kept`]).
+pub(crate) fn prepare_region(
     r: &DesignRegion,
     image: &RgbImage,
     transform: &PixelTransform,
     params: &PipelineParams,
+    keep: bool,
 ) -> Result<RegionPrep, RegionError> {
-    let b = params.thread_mm;
+    let (look, look_ms) = region_look(r, image, transform, params)?;
+    let (field, field_ms, background) = field_and_background(r, params, keep)?;
+    Ok(RegionPrep {
+        look,
+        field,
+        background,
+        look_ms,
+        field_ms,
+    })
+}
+
+/// The region's look (its pixels, blurred at the scale threads mix), and its time in ms.
+pub(crate) fn region_look(
+    r: &DesignRegion,
+    image: &RgbImage,
+    transform: &PixelTransform,
+    params: &PipelineParams,
+) -> Result<(RegionLook, f64), RegionError> {
     let t = Instant::now();
     let px: Vec<Point> = r
         .region
@@ -122,81 +173,181 @@ pub(super) fn prepare_region(
         .with_blur_px(params.look_mm / transform.mm_per_px);
     let look = RegionLook::new(image, &px_region, &params.tone, &look_params)
         .map_err(RegionError::Colors)?;
-    let look_ms = ms(t);
+    Ok((look, ms(t)))
+}
 
+/// The region's direction field (and its time in ms) and its background layer.
+pub(crate) fn field_and_background(
+    r: &DesignRegion,
+    params: &PipelineParams,
+    keep: bool,
+) -> Result<(StrokeField, f64, LayerWork), RegionError> {
     let t = Instant::now();
     let field =
         StrokeField::build(&r.region, &r.strokes, &params.field).map_err(RegionError::Field)?;
     let field_ms = ms(t);
+    let background = background_layer(r, &field, params, keep)?;
+    Ok((field, field_ms, background))
+}
 
-    let angle = params.background_angle_deg.to_radians();
-    let bg_dir = Rotated::new(|p: Point| field.direction(p), angle);
-    let bg_den = |_: Point| Some(1.0 / b);
-    let background =
-        layer(&r.region, &bg_dir, &bg_den, None, params, "background").map_err(|e| {
-            RegionError::Layer {
-                layer: "background",
-                source: Box::new(e),
-            }
-        })?;
-    Ok(RegionPrep {
-        look,
-        field,
-        background,
-        look_ms,
-        field_ms,
+/// The background layer: uniform density `1 / b`, the lines turned by the background
+/// angle against the field.
+pub(crate) fn background_layer(
+    r: &DesignRegion,
+    field: &StrokeField,
+    params: &PipelineParams,
+    keep: bool,
+) -> Result<LayerWork, RegionError> {
+    let (dir, den) = background_fields(field, params);
+    layer(&r.region, &dir, &den, None, params, "background", keep).map_err(|e| RegionError::Layer {
+        layer: "background",
+        source: Box::new(e),
     })
 }
 
+/// The background's direction and density fields.
+fn background_fields<'a>(
+    field: &'a StrokeField,
+    params: &PipelineParams,
+) -> (impl DirectionField + 'a, impl DensityField + use<>) {
+    let angle = params.background_angle_deg.to_radians();
+    let b = params.thread_mm;
+    let dir = Rotated::new(move |p: Point| field.direction(p), angle);
+    let den = move |_: Point| Some(1.0 / b);
+    (dir, den)
+}
+
 /// The foreground layer of region `k` with its chosen threads: the tone `t` is the
-/// coverage that reproduces each pixel with the two threads, and `alpha = t / b`.
-pub(super) fn foreground_work(
+/// coverage that reproduces each pixel with the two threads, and `alpha = t / b`. With
+/// `keep`, the layers keep their regulariser and the region what a live design re-uses.
+pub(crate) fn foreground_work(
     r: &DesignRegion,
     p: RegionPrep,
     assignment: &embroider_color::ThreadAssignment,
     k: usize,
     transform: &PixelTransform,
     params: &PipelineParams,
+    keep: bool,
 ) -> Result<RegionWork, RegionError> {
-    let b = params.thread_mm;
-    let a = &assignment.regions[k];
-    let color = |i: usize| assignment.catalogue.threads[i].color();
-    let bg = color(a.background);
-    let fg = a.foreground.map(color);
-    let prediction = p.look.predict(bg, fg);
-    let foreground = match fg {
-        None => None,
-        Some(fg) => {
-            let mut grid = p.look.tone(bg, fg);
-            grid.spec.origin = transform.to_mm(grid.spec.origin);
-            grid.spec.spacing *= transform.mm_per_px;
-            let density = RasterDensity::from_tone(grid, b).map_err(RegionError::Density)?;
-            // The foreground follows a colour change, so its start is free: no entry, the
-            // walk starts at one end of its longest route, sewn once (feather region-2
-            // `sdir_off` 4.4 % -> 3.6 % against starting at the background's end,
-            // docs/stitching.md).
-            let fg =
-                layer(&r.region, &p.field, &density, None, params, "foreground").map_err(|e| {
-                    RegionError::Layer {
-                        layer: "foreground",
-                        source: Box::new(e),
-                    }
-                })?;
-            Some(fg)
-        }
-    };
+    let colors = region_colors(assignment, k);
+    let (prediction, foreground, density) =
+        foreground_layer(r, &p.look, &p.field, colors, transform, params, keep)?;
     Ok(RegionWork {
         prediction,
         background: p.background,
         foreground,
         look_ms: p.look_ms,
         field_ms: p.field_ms,
+        kept: keep.then_some(KeptRegion {
+            look: p.look,
+            field: p.field,
+            density,
+            colors,
+        }),
     })
+}
+
+/// The predicted look with threads of colours `colors`, the foreground layer (none when
+/// the region is flat) and its density.
+pub(crate) fn foreground_layer(
+    r: &DesignRegion,
+    look: &RegionLook,
+    field: &StrokeField,
+    (bg, fg): Colors,
+    transform: &PixelTransform,
+    params: &PipelineParams,
+    keep: bool,
+) -> Result<(Prediction, Option<LayerWork>, Option<RasterDensity>), RegionError> {
+    let b = params.thread_mm;
+    let prediction = look.predict(bg, fg);
+    let Some(fg) = fg else {
+        return Ok((prediction, None, None));
+    };
+    let mut grid = look.tone(bg, fg);
+    grid.spec.origin = transform.to_mm(grid.spec.origin);
+    grid.spec.spacing *= transform.mm_per_px;
+    let density = RasterDensity::from_tone(grid, b).map_err(RegionError::Density)?;
+    // The foreground follows a colour change, so its start is free: no entry, the walk
+    // starts at one end of its longest route, sewn once (feather region-2 `sdir_off` 4.4 %
+    // -> 3.6 % against starting at the background's end, docs/stitching.md).
+    let work =
+        layer(&r.region, field, &density, None, params, "foreground", keep).map_err(|e| {
+            RegionError::Layer {
+                layer: "foreground",
+                source: Box::new(e),
+            }
+        })?;
+    Ok((prediction, Some(work), keep.then_some(density)))
+}
+
+/// Re-solves region `r`'s kept layers for the current [`PipelineParams::trade_off`]
+/// (the slider: a numeric refactorisation, one solve, joining and planning; no tracing).
+/// Returns the number of layers re-solved.
+pub(crate) fn resolve_region(
+    r: &DesignRegion,
+    w: &mut RegionWork,
+    params: &PipelineParams,
+) -> Result<usize, RegionError> {
+    let Some(kept) = &w.kept else { return Ok(0) };
+    let (dir, den) = background_fields(&kept.field, params);
+    let mut n = usize::from(resolve_layer(
+        &r.region,
+        &mut w.background,
+        &dir,
+        &den,
+        params,
+        "background",
+    )?);
+    if let (Some(fg), Some(density)) = (w.foreground.as_mut(), kept.density.as_ref()) {
+        n += usize::from(resolve_layer(
+            &r.region,
+            fg,
+            &kept.field,
+            density,
+            params,
+            "foreground",
+        )?);
+    }
+    Ok(n)
+}
+
+/// One kept layer re-solved (see [`resolve_region`]); false for a layer without lines.
+fn resolve_layer<V, A>(
+    region: &Region,
+    work: &mut LayerWork,
+    dir: &V,
+    den: &A,
+    params: &PipelineParams,
+    name: &'static str,
+) -> Result<bool, RegionError>
+where
+    V: DirectionField + ?Sized,
+    A: DensityField + ?Sized,
+{
+    let Some(mut kept) = work.kept.take() else {
+        return Ok(false);
+    };
+    let wrap = |e: Error| RegionError::Layer {
+        layer: name,
+        source: Box::new(e),
+    };
+    let t = Instant::now();
+    let mut report = kept.traced.clone();
+    kept.regularizer
+        .set_weights(&Weights::from_trade_off(params.trade_off))
+        .map_err(|e| wrap(e.into()))?;
+    let solved = kept.regularizer.solve();
+    report.density_error = density_error(&solved.lines, kept.regularizer.density_edges());
+    report.timings.regularize_ms = ms(t);
+    *work =
+        finish_layer(region, &solved.lines, dir, den, None, params, name, report).map_err(wrap)?;
+    work.kept = Some(kept);
+    Ok(true)
 }
 
 /// Each run of the joined path planned on its own, with its own locks (the assembly trims
 /// between runs farther apart than the trim threshold); empty runs left out.
-pub(super) fn plan_runs(
+pub(crate) fn plan_runs(
     joined: &embroider_stitch::JoinedPath,
     params: &PipelineParams,
 ) -> Result<Vec<Vec<Point>>, Error> {
@@ -211,7 +362,7 @@ pub(super) fn plan_runs(
 }
 
 /// The layer report's stitch figures: trims, stitches, lengths, thread, direction error.
-pub(super) fn stitch_report<V: DirectionField + ?Sized>(
+pub(crate) fn stitch_report<V: DirectionField + ?Sized>(
     report: &mut LayerReport,
     runs: &[Vec<Point>],
     dir: &V,
@@ -234,14 +385,16 @@ pub(super) fn stitch_report<V: DirectionField + ?Sized>(
     report.direction_error_deg = direction_error_runs(runs, dir);
 }
 
-/// Engine -> regulariser -> join -> plan for one layer.
-pub(super) fn layer<V, A>(
+/// Engine -> regulariser -> join -> plan for one layer; with `keep`, the factored
+/// regulariser is kept ([`LayerWork::kept`]).
+pub(crate) fn layer<V, A>(
     region: &Region,
     dir: &V,
     den: &A,
     entry: Option<Point>,
     params: &PipelineParams,
     name: &'static str,
+    keep: bool,
 ) -> Result<LayerWork, Error>
 where
     V: DirectionField + ?Sized,
@@ -265,21 +418,47 @@ where
             needles: Vec::new(),
             connectors: Vec::new(),
             report,
+            kept: None,
         });
     }
 
     let t = Instant::now();
+    let traced = keep.then(|| report.clone());
     let reg_params = RegularizeParams::DEFAULT
         .with_thread_width_mm(b)
         .with_weights(Weights::from_trade_off(params.trade_off));
     let regularizer = Regularizer::new(region, &lines, dir, den, &reg_params)?;
+    drop(lines);
     let solved = regularizer.solve();
     report.density_error = density_error(&solved.lines, regularizer.density_edges());
-    drop(regularizer);
+    let kept = traced.map(|traced| KeptLayer {
+        regularizer,
+        traced,
+    });
     report.timings.regularize_ms = ms(t);
+    let mut work = finish_layer(region, &solved.lines, dir, den, entry, params, name, report)?;
+    work.kept = kept;
+    Ok(work)
+}
 
+/// Join -> plan for a layer's regularised lines, and the report's figures of both.
+#[allow(clippy::too_many_arguments)]
+fn finish_layer<V, A>(
+    region: &Region,
+    lines: &[Vec<Point>],
+    dir: &V,
+    den: &A,
+    entry: Option<Point>,
+    params: &PipelineParams,
+    name: &'static str,
+    mut report: LayerReport,
+) -> Result<LayerWork, Error>
+where
+    V: DirectionField + ?Sized,
+    A: DensityField + ?Sized,
+{
     let t = Instant::now();
-    let joined = join_layer(region, &solved.lines, den, entry, params, name)?;
+    let joined = join_layer(region, lines, den, entry, params, name)?;
     report.timings.join_ms = ms(t);
     report.record_join(&joined);
 
@@ -287,7 +466,7 @@ where
     let runs = plan_runs(&joined, params)?;
     report.timings.plan_ms = ms(t);
     stitch_report(&mut report, &runs, dir, params);
-    let flat: Vec<Point> = solved.lines.iter().flatten().copied().collect();
+    let flat: Vec<Point> = lines.iter().flatten().copied().collect();
     let connectors = joined
         .tree
         .iter()
@@ -298,11 +477,12 @@ where
         needles: runs,
         connectors,
         report,
+        kept: None,
     })
 }
 
 /// Joins a layer's regularised lines into one path (paper section 4.1).
-pub(super) fn join_layer<A: DensityField + ?Sized>(
+pub(crate) fn join_layer<A: DensityField + ?Sized>(
     region: &Region,
     lines: &[Vec<Point>],
     den: &A,

@@ -16,7 +16,7 @@ pub(super) fn build_report(
     src: &str,
     params: &PipelineParams,
     regions: &[DesignRegion],
-    work: Vec<RegionWork>,
+    work: &[RegionWork],
     assignment: &embroider_color::ThreadAssignment,
     order: SewingOrder,
     design: &Design,
@@ -53,8 +53,8 @@ pub(super) fn build_report(
     let slot = |i: usize| used.iter().position(|&u| u == i).unwrap_or(0);
     let mut region_reports = Vec::with_capacity(work.len());
     for ((r, w), a) in regions.iter().zip(work).zip(&assignment.regions) {
-        let mut layers = vec![w.background.report];
-        layers.extend(w.foreground.map(|f| f.report));
+        let mut layers = vec![w.background.report.clone()];
+        layers.extend(w.foreground.as_ref().map(|f| f.report.clone()));
         region_reports.push(RegionReport {
             number: r.number,
             label: r.label.clone(),
@@ -94,7 +94,7 @@ pub(super) fn build_report(
 
 /// The design's warnings (see [`Report::warnings`]): the image's own size wins over
 /// `imageWidth`/`imageHeight`, since the outlines' pixels are read from the image.
-pub(super) fn design_warnings(design: &LabelmeDesign, image: &RgbImage) -> Vec<String> {
+pub(crate) fn design_warnings(design: &LabelmeDesign, image: &RgbImage) -> Vec<String> {
     let (w, h) = image.dimensions();
     let mut out = Vec::new();
     if let Some((dw, dh)) = design.image_size_px

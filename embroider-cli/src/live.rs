@@ -193,7 +193,7 @@ impl LiveDesign {
         check_work(&design, &self.params, doc.source_name())?;
         let old = &self.session.inputs.design;
         let same_frame = old.transform == design.transform;
-        let retrace = design
+        let retrace: Vec<Retrace> = design
             .regions
             .iter()
             .map(|r| {
@@ -219,9 +219,16 @@ impl LiveDesign {
                 }
             })
             .collect();
+        // The threads are a function of the looks (in region order), the catalogue and
+        // the budget: chosen again only when a look changed or regions came or went.
+        let threads = retrace
+            .iter()
+            .enumerate()
+            .any(|(k, rt)| rt.look || rt.from != Some(k))
+            || retrace.len() != self.session.work.len();
         let plan = Plan {
             retrace,
-            threads: true,
+            threads,
             catalogue: self.session.inputs.catalogue.clone(),
         };
         let warnings = design_warnings(&design, &self.session.inputs.image);

@@ -288,27 +288,28 @@ pub(crate) fn resolve_region(
     w: &mut RegionWork,
     params: &PipelineParams,
 ) -> Result<usize, RegionError> {
-    let Some(kept) = &w.kept else { return Ok(0) };
+    let RegionWork {
+        background,
+        foreground,
+        kept: Some(kept),
+        ..
+    } = w
+    else {
+        return Ok(0);
+    };
     let (dir, den) = background_fields(&kept.field, params);
-    let mut n = usize::from(resolve_layer(
-        &r.region,
-        &mut w.background,
-        &dir,
-        &den,
-        params,
-        "background",
-    )?);
-    if let (Some(fg), Some(density)) = (w.foreground.as_mut(), kept.density.as_ref()) {
-        n += usize::from(resolve_layer(
-            &r.region,
-            fg,
-            &kept.field,
-            density,
-            params,
-            "foreground",
-        )?);
-    }
-    Ok(n)
+    // The two layers are independent: on two threads (a third of a slider move on the
+    // feather, whose three regions are fewer than the layers).
+    let (bg, fg) = rayon::join(
+        || resolve_layer(&r.region, background, &dir, &den, params, "background"),
+        || match (foreground.as_mut(), kept.density.as_ref()) {
+            (Some(fg), Some(density)) => {
+                resolve_layer(&r.region, fg, &kept.field, density, params, "foreground")
+            }
+            _ => Ok(false),
+        },
+    );
+    Ok(usize::from(bg?) + usize::from(fg?))
 }
 
 /// One kept layer re-solved (see [`resolve_region`]); false for a layer without lines.

@@ -100,11 +100,7 @@ fn the_page_steers_edits_saves_and_downloads_the_demo() {
     idle(&mut b);
     let s = state(&mut b);
     assert_ne!(s["shapes"][1]["points"][1], old, "the stroke end moved");
-    assert!(
-        s["rerun"]["traced"].as_array().unwrap().contains(&json!(1)),
-        "{}",
-        s["rerun"]
-    );
+    assert_eq!(s["rerun"]["traced"], json!([1]), "only region 1 re-ran");
     assert_eq!(b.eval("window.embroiderTimings.at(-1).kind"), "stroke");
     assert_eq!(
         b.eval("document.getElementById('error').hidden"),

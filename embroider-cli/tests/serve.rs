@@ -179,6 +179,9 @@ fn options_rerun_and_bad_values_are_refused() {
         "the stitches follow the slider"
     );
     assert!(after["rerun"]["ms"].as_f64().unwrap() > 0.0);
+    // The slider re-solves the layers from their kept lines; nothing is traced again.
+    assert_eq!(after["rerun"]["traced"], json!([]), "{}", after["rerun"]);
+    assert!(after["rerun"]["resolved"].as_u64().unwrap() > 0);
     let r = f.post(
         "/api/options",
         r#"{"thread_mm": 0.5, "palette": "exact", "max_threads": 4, "background_angle_deg": 60, "size_mm": 25}"#,
@@ -233,11 +236,7 @@ fn a_stroke_edit_reruns_its_region_and_stays_unsaved() {
     assert_eq!(r.status, 200, "{}", String::from_utf8_lossy(&r.body));
     let s = r.json();
     assert_eq!(s["shapes"][1]["points"][1], json!([125.5, 90.25]));
-    assert!(
-        s["rerun"]["traced"].as_array().unwrap().contains(&json!(1)),
-        "{}",
-        s["rerun"]
-    );
+    assert_eq!(s["rerun"]["traced"], json!([1]), "only its region");
     assert_eq!(s["dirty"], true);
     assert_eq!(f.on_disk(), disk, "an edit does not write the file");
 }

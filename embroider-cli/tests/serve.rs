@@ -515,8 +515,49 @@ fn downloads_read_back_with_our_readers() {
     assert_eq!(names.len(), 1, "downloads write nothing");
 }
 
+/// Kills the child on drop (a failed assertion must not leave a server running).
+struct Child(std::process::Child);
+
+impl Drop for Child {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 #[test]
-fn the_binary_serves_and_refuses_a_bad_design() {
+fn the_binary_prints_the_url_and_serves() {
+    use std::io::BufRead;
+    let dir = design::temp_dir("binary-serves");
+    design::write_demo(&dir);
+    let mut child = Child(
+        std::process::Command::new(env!("CARGO_BIN_EXE_embroider"))
+            .args(["serve", "demo.json", "--size-mm", "30", "--quiet"])
+            .current_dir(&dir)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let mut line = String::new();
+    std::io::BufReader::new(child.0.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let host = line
+        .trim()
+        .strip_prefix("http://")
+        .and_then(|r| r.strip_suffix('/'))
+        .unwrap_or_else(|| panic!("not a URL: {line:?}"))
+        .to_owned();
+    assert!(host.starts_with("127.0.0.1:"), "{host}");
+    let addr = host.parse().unwrap();
+    let r = http::request(addr, "GET", "/api/state", Some(&host), None);
+    assert_eq!(r.status, 200);
+    assert_eq!(r.json()["file"], "demo.json");
+}
+
+#[test]
+fn the_binary_refuses_a_bad_design() {
     let dir = design::temp_dir("binary");
     std::fs::write(dir.join("broken.json"), "{").unwrap();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_embroider"))

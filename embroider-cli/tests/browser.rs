@@ -250,19 +250,35 @@ fn feather_timings() {
     let Some(mut b) = cdp::Browser::launch("timings", 1440, 900) else {
         return;
     };
-    let moves = 10;
+    let moves: usize = 10;
     let server = serve(&file, PipelineParams::default());
     b.open(server.url(), READY);
     for i in 0..moves {
         slide(&mut b, if i % 2 == 0 { 0.3 } else { 0.7 });
         idle(&mut b);
     }
-    // Drag the first stroke's end back and forth by 12 screen pixels.
-    let shape = b.eval("window.embroider.state.shapes.find((s) => s.role === 'direction').index");
-    let shape = shape.as_u64().unwrap();
-    for i in 0..moves {
+    // Drag the end of each region's first stroke in turn, back and forth by 12 screen
+    // pixels (regions differ: the feather's spine is small, its two vanes large).
+    let strokes = b.eval(
+        "(() => { const seen = new Map(); for (const s of window.embroider.state.shapes) \
+         if (s.role === 'direction' && !seen.has(s.number)) seen.set(s.number, s.index); \
+         return [...seen.values()]; })()",
+    );
+    let strokes: Vec<u64> = strokes
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    let rounds = moves.div_ceil(strokes.len()) * strokes.len();
+    for i in 0..rounds {
+        let shape = strokes[i % strokes.len()];
         let from = pos(&b.eval(&format!("window.embroider.clientPos({shape}, 1)")));
-        let dx = if i % 2 == 0 { 12.0 } else { -12.0 };
+        let dx = if (i / strokes.len()) % 2 == 0 {
+            12.0
+        } else {
+            -12.0
+        };
         b.drag(from, (from.0 + dx, from.1), 6);
         idle(&mut b);
     }
@@ -281,20 +297,52 @@ fn feather_timings() {
         s["totals"]["stitches"],
         s["regions"].as_array().unwrap().len()
     );
-    println!("| round trip | page median (ms) | server median (ms) | n |");
-    println!("| --- | ---: | ---: | ---: |");
-    for (kind, what) in [
-        ("slider", "slider release -> new stitches drawn"),
-        ("stroke", "stroke end release -> region redrawn"),
+    println!(
+        "| round trip | page median (ms) | of which request (ms) | of which SVG rebuilt (ms) | server median (ms) | n |"
+    );
+    println!("| --- | ---: | ---: | ---: | ---: | ---: |");
+    for (kind, what, n) in [
+        ("slider", "slider release -> new stitches drawn", moves),
+        ("stroke", "stroke end release -> region redrawn", rounds),
     ] {
         let page = of(kind, "ms");
         let server_ms = of(kind, "server_ms");
-        assert_eq!(page.len(), moves, "{kind}: {t}");
+        assert_eq!(page.len(), n, "{kind}: {t}");
         println!(
-            "| {what} | {:.0} | {:.0} | {} |",
+            "| {what} | {:.0} | {:.0} | {:.0} | {:.0} | {} |",
             median(page),
+            median(of(kind, "request_ms")),
+            median(of(kind, "draw_ms")),
             median(server_ms),
-            moves
+            n
+        );
+    }
+    // Per region, the stroke edits' medians.
+    let mut regions: Vec<u64> = t
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|x| x["kind"] == "stroke")
+        .map(|x| x["traced"][0].as_u64().unwrap())
+        .collect();
+    regions.sort_unstable();
+    regions.dedup();
+    for r in regions {
+        let pick = |key: &str| -> Vec<f64> {
+            t.as_array()
+                .unwrap()
+                .iter()
+                .filter(|x| x["kind"] == "stroke" && x["traced"][0] == json!(r))
+                .map(|x| x[key].as_f64().unwrap())
+                .collect()
+        };
+        println!(
+            "| stroke edit in region-{r} | {:.0} | {:.0} | {:.0} | {:.0} | {} |",
+            median(pick("ms")),
+            median(pick("request_ms")),
+            median(pick("draw_ms")),
+            median(pick("server_ms")),
+            pick("ms").len()
         );
     }
     println!("last rerun: {}", s["rerun"]);

@@ -45,25 +45,34 @@ function request(method, url, body) {
 }
 
 const frame = () => new Promise((resolve) => requestAnimationFrame(() => resolve()));
+/// Resolves once the next frame has been painted: a task queued from the frame's callback
+/// runs after its paint.
+const painted = () => new Promise((resolve) => requestAnimationFrame(() => setTimeout(resolve, 0)));
 
 /// A change sent to the server, timed from `t0` (the release) to the new stitches drawn.
 async function change(kind, url, body, t0 = performance.now()) {
   changing++;
   try {
     const next = await request("POST", url, body);
+    const t1 = performance.now();
     showError(null);
     render(next);
-    await frame();
-    await frame(); // the frame with the new stitches has been painted
+    const t2 = performance.now();
+    await painted();
     const ms = performance.now() - t0;
     const r = next.rerun || {};
-    window.embroiderTimings.push({ kind, ms, server_ms: r.ms, traced: r.traced, resolved: r.resolved });
+    window.embroiderTimings.push({
+      kind, ms, server_ms: r.ms, traced: r.traced, resolved: r.resolved,
+      request_ms: t1 - t0, draw_ms: t2 - t1,
+    });
     if (window.embroiderTimings.length > TIMINGS_KEPT) window.embroiderTimings.shift();
     showTiming();
     return true;
   } catch (e) {
     showError(e.message);
-    render(state); // the refused edit snaps back
+    // The refused edit snaps back, and so does a refused value in a focused field.
+    if (document.activeElement && document.activeElement.closest("aside")) document.activeElement.blur();
+    render(state);
     return false;
   } finally {
     changing--;

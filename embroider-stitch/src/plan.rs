@@ -101,8 +101,10 @@ impl PlanParams {
 /// The needle points of one continuous path (the first point is the first penetration).
 ///
 /// Between the lock stitches, every stitch is at most `max_stitch_mm` and at least
-/// `min_stitch_mm` long (`min_corner_stitch_mm` into or out of a sharp corner); only a path
-/// shorter than that gives one shorter stitch. Chords follow the path within
+/// `min_stitch_mm` long (`min_corner_stitch_mm` into or out of a sharp corner). No stitch,
+/// locks included, is ever shorter than `min_corner_stitch_mm`: a path that cannot hold one
+/// stitch that long (it never gets that far from its start) gives no needle points, as
+/// does a path of fewer than two distinct points. Chords follow the path within
 /// `tolerance_mm` wherever stitches of at least the minimum length allow it (a bend tighter
 /// than that is cut across). The lock stitches go back and forth along the first and the
 /// last `tie_stitch_mm` of the path; with an odd `tie_stitches` the running stitches start
@@ -117,7 +119,7 @@ pub fn plan_stitches(path: &[Point], params: &PlanParams) -> Result<Vec<Point>, 
         }
     }
     if clean.len() < 2 {
-        return Ok(clean);
+        return Ok(Vec::new());
     }
     let line = Arclength::new(&clean);
     let total = line.total();
@@ -131,7 +133,7 @@ pub fn plan_stitches(path: &[Point], params: &PlanParams) -> Result<Vec<Point>, 
         && (line.at(total) - line.at(total - tie)).norm() >= params.min_corner_stitch_mm;
     let inset = if ties && k % 2 == 1 { tie } else { 0.0 };
     let run = line.sub(inset, total - inset);
-    let main = enforce_floor(plan_run(&run, params), params);
+    let main = plan_run(&run, params);
 
     let mut out = Vec::with_capacity(main.len() + 2 * k + 2);
     if ties {
@@ -150,40 +152,53 @@ pub fn plan_stitches(path: &[Point], params: &PlanParams) -> Result<Vec<Point>, 
     } else {
         out = main;
     }
-    Ok(out)
+    Ok(enforce_floor(out, params))
 }
 
-/// The last word on short stitches: a needle point that still makes a stitch shorter than
-/// the corner minimum (a corner kept on both sides of a tiny excursion, for example) is
-/// dropped when the merged stitch stays within the maximum. The floor outranks the
-/// tolerance (docs/stitching.md). The first and last points always stay.
+/// The last word on short stitches, over the whole path, locks included: every stitch at
+/// least the corner minimum, whatever the path (a corner kept on both sides of a tiny
+/// excursion, a path shorter than one stitch, the junction of the locks and the running
+/// stitches). A needle point closer than that to the last kept one is dropped, or slid
+/// along the next stitch to the corner minimum when dropping it would make a stitch longer
+/// than the maximum. The last point stays: the points before it are dropped while it is too
+/// close to them (or the last of them slid back, as above); needle points that all lie
+/// within the corner minimum of the first give none. The floor outranks the tolerance
+/// (docs/stitching.md). Given stitches of at most the maximum, the stitches out are too:
+/// a slid point is at least `max - floor >= floor` from the one before (`validate` keeps
+/// `max >= 2 min >= 2 floor`).
 fn enforce_floor(pts: Vec<Point>, params: &PlanParams) -> Vec<Point> {
-    let floor = params.min_corner_stitch_mm - 1e-12;
+    let r = params.min_corner_stitch_mm;
+    let floor = r - 1e-12;
     let max = params.max_stitch_mm + 1e-12;
-    if pts.len() < 3 {
+    let Some(&e) = pts.last() else {
         return pts;
-    }
+    };
     let n = pts.len();
     let mut out: Vec<Point> = Vec::with_capacity(n);
     out.push(pts[0]);
-    for i in 1..n - 1 {
-        let last = *out.last().expect("the first point is in");
-        let p = pts[i];
-        if (p - last).norm() < floor && (pts[i + 1] - last).norm() <= max {
-            continue;
-        }
-        out.push(p);
-    }
-    let e = pts[n - 1];
-    if out.len() >= 2 {
+    for i in 1..n.saturating_sub(1) {
         let last = out[out.len() - 1];
-        let before = out[out.len() - 2];
-        if (e - last).norm() < floor && (e - before).norm() <= max && (e - before).norm() >= floor {
-            out.pop();
+        let p = pts[i];
+        if (p - last).norm() >= floor {
+            out.push(p);
+        } else if (pts[i + 1] - last).norm() > max {
+            out.push(point_at_distance(p, pts[i + 1], last, r));
         }
     }
-    out.push(e);
-    out
+    loop {
+        let last = out[out.len() - 1];
+        if (e - last).norm() >= floor {
+            out.push(e);
+            return out;
+        }
+        out.pop();
+        let Some(&before) = out.last() else {
+            return out;
+        };
+        if (e - before).norm() > max {
+            out.push(point_at_distance(last, before, e, r));
+        }
+    }
 }
 
 /// Cumulative arclength of a polyline without repeated points.
@@ -449,7 +464,10 @@ impl LayerParams {
 /// previous layer's; a trim when the travel from the previous layer's end is longer than
 /// `trim_threshold_mm`; then a jump to the first needle point (the writers split long jumps).
 /// A layer starting exactly where the previous one ended with the same thread continues
-/// without a jump. The caller ends the design with [`Design::end`].
+/// without a jump. No needle points add nothing. The stitches are exactly those between
+/// the needle points (the first after a jump is a penetration, not a stitch), so a design
+/// of [`plan_stitches`] layers has no stitch under `min_corner_stitch_mm`. The caller ends
+/// the design with [`Design::end`].
 pub fn add_layer(
     design: &mut Design,
     needle_points: &[Point],
@@ -583,15 +601,74 @@ mod tests {
                 .is_empty()
         );
         let one = plan_stitches(&[pt(1.0, 1.0), pt(1.0, 1.0)], &PlanParams::default()).unwrap();
-        assert_eq!(one, vec![pt(1.0, 1.0)]);
-        let tiny = plan_stitches(&[pt(0.0, 0.0), pt(0.2, 0.0)], &PlanParams::default()).unwrap();
-        assert_eq!(tiny, vec![pt(0.0, 0.0), pt(0.2, 0.0)]);
+        assert!(one.is_empty());
         let bad = PlanParams {
             min_stitch_mm: 5.0,
             ..PlanParams::default()
         };
         assert!(plan_stitches(&[pt(0.0, 0.0), pt(1.0, 0.0)], &bad).is_err());
         assert!(plan_stitches(&[pt(f64::NAN, 0.0)], &PlanParams::default()).is_err());
+    }
+
+    /// The shortest stitch of a plan, or infinity without stitches.
+    fn shortest(s: &[Point]) -> f64 {
+        s.windows(2)
+            .map(|w| (w[1] - w[0]).norm())
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn paths_too_short_for_one_stitch_give_none() {
+        for params in [PlanParams::default(), no_ties()] {
+            // Shorter than the corner minimum; an out-and-back and a closed loop whose
+            // arclength is longer but that never get that far from their start.
+            let short = [pt(0.0, 0.0), pt(0.3, 0.0)];
+            let back = [pt(0.0, 0.0), pt(0.3, 0.0), pt(0.0, 0.0)];
+            let r = 0.2;
+            let lp: Vec<Point> = (0..=12)
+                .map(|i| {
+                    let t = f64::from(i) / 12.0 * std::f64::consts::TAU;
+                    pt(r * t.cos() - r, r * t.sin())
+                })
+                .collect();
+            for p in [&short[..], &back[..], &lp[..]] {
+                assert!(plan_stitches(p, &params).unwrap().is_empty(), "{p:?}");
+            }
+            // Just long enough: one stitch.
+            let s = plan_stitches(&[pt(0.0, 0.0), pt(0.46, 0.0)], &params).unwrap();
+            assert_eq!(s, vec![pt(0.0, 0.0), pt(0.46, 0.0)]);
+        }
+    }
+
+    #[test]
+    fn no_short_stitch_between_the_locks_and_the_run() {
+        // A 0.3 mm U-turn: the running stitches between the locks (0.575 mm each, a quarter
+        // of the path) cross it in one 0.3 mm stitch; the floor pass drops its end, so the
+        // run goes straight to the path's end and the tie-off follows.
+        let p = [pt(0.0, 0.0), pt(1.0, 0.0), pt(1.0, 0.3), pt(0.0, 0.3)];
+        let s = plan_stitches(&p, &PlanParams::default()).unwrap();
+        assert!(shortest(&s) >= 0.45 - 1e-12, "{s:?}");
+        assert_eq!((s[0], s[s.len() - 1]), (p[0], p[3]));
+    }
+
+    #[test]
+    fn the_floor_slides_points_rather_than_make_long_stitches() {
+        let params = no_ties();
+        // A 0.2 mm stitch before a 3 mm one: dropping its end would make a 3.2 mm stitch.
+        let pts = vec![pt(0.0, 0.0), pt(0.2, 0.0), pt(3.2, 0.0)];
+        let s = enforce_floor(pts, &params);
+        assert_eq!(s.len(), 3);
+        assert!(((s[1] - s[0]).norm() - 0.45).abs() < 1e-9, "{s:?}");
+        assert!(shortest(&s) >= 0.45 - 1e-9 && (s[2] - s[1]).norm() <= 3.0);
+        // The same at the end: the point before the last slides back.
+        let pts = vec![pt(0.0, 0.0), pt(3.0, 0.0), pt(3.2, 0.0)];
+        let s = enforce_floor(pts, &params);
+        assert_eq!(s.len(), 3);
+        assert!(((s[2] - s[1]).norm() - 0.45).abs() < 1e-9, "{s:?}");
+        assert!(shortest(&s) >= 0.45 - 1e-9 && (s[1] - s[0]).norm() <= 3.0);
+        // Every point within the corner minimum of the first: nothing to sew.
+        let pts = vec![pt(0.0, 0.0), pt(0.3, 0.0), pt(0.1, 0.2), pt(0.0, 0.1)];
+        assert!(enforce_floor(pts, &params).is_empty());
     }
 
     #[test]

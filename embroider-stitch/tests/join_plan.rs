@@ -319,17 +319,11 @@ proptest! {
         prop_assert_eq!(s.first(), path.first());
         prop_assert_eq!(s.last(), path.last());
         let corners = corner_points(&path);
-        let total: f64 = path.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-        // A path that never gets a corner minimum away from its start (a tiny out-and-back)
-        // cannot be sewn with stitches that long.
-        let reach = path.iter().map(|p| (p - path[0]).norm()).fold(0.0, f64::max);
         for w in s.windows(2) {
             let l = (w[1] - w[0]).norm();
             prop_assert!(l <= params.max_stitch_mm + 1e-9, "stitch of {l} mm");
-            if total >= params.min_stitch_mm && reach >= params.min_corner_stitch_mm {
-                prop_assert!(l >= params.min_corner_stitch_mm - 1e-9, "stitch of {l} mm");
-            }
-            if l < params.min_stitch_mm - 1e-9 && reach >= params.min_corner_stitch_mm {
+            prop_assert!(l >= params.min_corner_stitch_mm - 1e-9, "stitch of {l} mm");
+            if l < params.min_stitch_mm - 1e-9 {
                 // Only into or out of a kept sharp corner.
                 let at_corner = corners.iter().any(|c| *c == w[0] || *c == w[1]);
                 prop_assert!(at_corner, "short stitch of {l} mm away from corners");
@@ -384,6 +378,69 @@ proptest! {
         prop_assert_eq!(c.stitches, s.len());
         prop_assert_eq!(d.stitches[0].command, Command::Jump);
         prop_assert!(d.stitches[1..].iter().all(|r| r.command == Command::Stitch));
+    }
+}
+
+/// A short path (at most about 2 mm): steps of 0 to 0.6 mm in any direction, so it may
+/// double back, close on itself or never get a stitch's length from its start; offset
+/// off the files' 0.1 mm grid.
+fn short_path() -> impl Strategy<Value = Vec<Point>> {
+    (
+        (-20.0f64..20.0, -20.0f64..20.0),
+        prop::collection::vec((0.0f64..0.6, -3.2f64..3.2), 1..5),
+    )
+        .prop_map(|((x, y), steps)| {
+            let mut p = pt(x, y);
+            let mut out = vec![p];
+            for (len, heading) in steps {
+                p += embroider_core::Vector::new(heading.cos(), heading.sin()) * len;
+                out.push(p);
+            }
+            out
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, rng_seed: RngSeed::Fixed(0x5407), ..ProptestConfig::default() })]
+
+    /// Short runs (what a join leaves between two jumps, docs/stitching.md) never give a
+    /// stitch under the corner minimum, locks or not: too short for one, they give none.
+    /// Sewn one after another into a design and written out, no stitch in any file is
+    /// under 0.3 mm.
+    #[test]
+    fn short_runs_never_give_short_stitches(
+        paths in prop::collection::vec(short_path(), 1..12),
+        ties in 0usize..4,
+    ) {
+        let params = PlanParams::DEFAULT.with_tie_stitches(ties);
+        let floor = params.min_corner_stitch_mm;
+        let mut d = Design::new("short", vec![]);
+        for path in &paths {
+            let s = plan_stitches(path, &params).unwrap();
+            for w in s.windows(2) {
+                let l = (w[1] - w[0]).norm();
+                prop_assert!(l >= floor - 1e-9 && l <= params.max_stitch_mm + 1e-9,
+                    "stitch of {l} mm in {s:?} from {path:?}");
+            }
+            let (first, last) = (path[0], path[path.len() - 1]);
+            if (last - first).norm() >= floor {
+                prop_assert_eq!((s.first(), s.last()), (Some(&first), Some(&last)));
+            } else if let (Some(a), Some(b)) = (s.first(), s.last()) {
+                prop_assert_eq!((*a, *b), (first, last));
+            }
+            add_layer(&mut d, &s, &thread([10, 20, 30]), &LayerParams::default()).unwrap();
+        }
+        d.end();
+        if let Some(l) = d.stitch_lengths() {
+            prop_assert!(l.min >= floor - 1e-9, "{l:?}");
+        }
+        for f in Format::ALL {
+            let mut bytes = Vec::new();
+            f.write(&d, &mut bytes).unwrap();
+            if let Some(l) = f.read(&bytes[..]).unwrap().stitch_lengths() {
+                prop_assert!(l.min >= 0.3, "{}: {l:?}", f.name());
+            }
+        }
     }
 }
 

@@ -195,7 +195,8 @@ pub(super) fn foreground_work(
 }
 
 /// Each run of the joined path planned on its own, with its own locks (the assembly trims
-/// between runs farther apart than the trim threshold); empty runs left out.
+/// between runs farther apart than the trim threshold); runs that plan to nothing (too
+/// short for one stitch of `min_corner_stitch_mm`, see `plan_stitches`) left out.
 pub(super) fn plan_runs(
     joined: &embroider_stitch::JoinedPath,
     params: &PipelineParams,

@@ -1,5 +1,5 @@
 //! Where a `LiveDesign` change spends its time: the feather (or the demo when the shared
-//! fixtures are absent) at 99 mm, a slider move and a stroke edit, each five times, with
+//! fixtures are absent) at 99 mm, a slider move and a stroke edit, each several times, with
 //! the per-layer timings of the last report. `cargo run --release -p embroider-benches
 //! --example live_timings`.
 
@@ -12,13 +12,6 @@ fn main() {
         .unwrap_or_else(|_| demo_document().expect("the demo design builds"));
     let params = PipelineParams::default().with_size_mm(99.0);
     let mut live = LiveDesign::new(doc.clone(), params.clone()).expect("the design converts");
-    let stroke = doc
-        .shapes
-        .iter()
-        .position(|s| s.label.starts_with("direction-"))
-        .expect("a stroke");
-    let mut moved = doc.clone();
-    moved.shapes[stroke].points[0][0] += 10.0;
     for k in 0..10 {
         let t = if k % 2 == 0 { 0.3 } else { 0.5 };
         let r = live.set_params(params.clone().with_trade_off(t)).unwrap();
@@ -28,10 +21,23 @@ fn main() {
         );
     }
     print_layers(&live);
-    for k in 0..6 {
-        let d = if k % 2 == 0 { &moved } else { &doc };
-        let r = live.set_document(d.clone()).unwrap();
-        println!("stroke edit: {:.1} ms, regions {:?}", r.ms, r.traced);
+    // The first stroke of each region, its start moved by 10 px and back.
+    let mut seen = Vec::new();
+    for (i, s) in doc.shapes.iter().enumerate() {
+        if !s.label.starts_with("direction-") || seen.contains(&s.label) {
+            continue;
+        }
+        seen.push(s.label.clone());
+        let mut moved = doc.clone();
+        moved.shapes[i].points[0][0] += 10.0;
+        for k in 0..4 {
+            let d = if k % 2 == 0 { &moved } else { &doc };
+            let r = live.set_document(d.clone()).unwrap();
+            println!(
+                "stroke edit {}: {:.1} ms, regions {:?}",
+                s.label, r.ms, r.traced
+            );
+        }
     }
     print_layers(&live);
 }

@@ -274,7 +274,7 @@ fn feather_timings() {
     for i in 0..rounds {
         let shape = strokes[i % strokes.len()];
         let from = pos(&b.eval(&format!("window.embroider.clientPos({shape}, 1)")));
-        let dx = if (i / strokes.len()) % 2 == 0 {
+        let dx = if (i / strokes.len()).is_multiple_of(2) {
             12.0
         } else {
             -12.0

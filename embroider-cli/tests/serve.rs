@@ -387,6 +387,55 @@ fn oversize_bodies_get_413() {
     assert_eq!(f.state()["shapes"].as_array().unwrap().len(), 7);
 }
 
+/// Another site's page cannot drive the server through the user's browser (the Host is
+/// right, since the browser sends the request to 127.0.0.1): a request whose `Origin` is
+/// not the page's, or that the browser marks as cross-site, is refused before it runs.
+#[test]
+fn cross_site_requests_get_403() {
+    let f = Fixture::new("cross-site");
+    let host = f.host();
+    let disk = f.on_disk();
+    let own = format!("http://{host}");
+    let delete = br#"{"op":"delete_shape","shape":1}"#;
+    for headers in [
+        vec![("Origin", "http://evil.example")],
+        vec![("Origin", "null")],
+        vec![("Origin", "http://localhost")],
+        vec![("Sec-Fetch-Site", "cross-site")],
+        vec![("Sec-Fetch-Site", "same-site")],
+        vec![("Origin", own.as_str()), ("Sec-Fetch-Site", "cross-site")],
+    ] {
+        for (method, path, body) in [
+            ("POST", "/api/edit", Some(&delete[..])),
+            ("POST", "/api/save", None),
+            ("GET", "/image", None),
+            ("GET", "/download/dst", None),
+        ] {
+            let r = http::request_with(f.server.addr(), method, path, Some(&host), &headers, body);
+            assert_eq!(r.status, 403, "{headers:?} {method} {path}");
+            assert!(r.error().contains("cross-site"), "{}", r.error());
+        }
+    }
+    assert_eq!(f.on_disk(), disk);
+    assert!(!f.dir.join("demo.json.bak").exists());
+    assert_eq!(f.state()["shapes"].as_array().unwrap().len(), 7);
+    // The page's own requests pass: same origin, or typed into the address bar.
+    for headers in [
+        vec![("Origin", own.as_str()), ("Sec-Fetch-Site", "same-origin")],
+        vec![("Sec-Fetch-Site", "none")],
+    ] {
+        let r = http::request_with(
+            f.server.addr(),
+            "GET",
+            "/api/state",
+            Some(&host),
+            &headers,
+            None,
+        );
+        assert_eq!(r.status, 200, "{headers:?}");
+    }
+}
+
 #[test]
 fn a_wrong_host_gets_403() {
     let f = Fixture::new("host");

@@ -8,6 +8,9 @@
 //! Safety rules, each enforced here rather than left to the page:
 //! - only the loopback address, and only requests whose `Host` header is exactly the
 //!   `127.0.0.1:PORT` printed (a DNS-rebinding page on another name gets 403);
+//! - no request from another site's page (an `Origin` other than the page's, or
+//!   `Sec-Fetch-Site` cross-site or same-site: 403), so no page on the web can edit or save
+//!   the design through the user's browser;
 //! - bodies of at most [`ServeOptions::body_limit`] bytes (413);
 //! - no path from a request reaches the file system: the routes are fixed, the assets are
 //!   embedded in the binary, the image is the bytes [`LiveDesign`] read at open;
@@ -317,6 +320,16 @@ async fn guard(State(shared): State<Arc<Shared>>, req: Request, next: Next) -> R
         )
         .into_response();
     }
+    if let Some(why) = cross_site(&req, &shared.host) {
+        return api::ApiError::new(
+            StatusCode::FORBIDDEN,
+            format!(
+                "cross-site requests are refused ({why}); open http://{}/",
+                shared.host
+            ),
+        )
+        .into_response();
+    }
     let mut response = next.run(req).await;
     let h = response.headers_mut();
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
@@ -332,6 +345,27 @@ async fn guard(State(shared): State<Arc<Shared>>, req: Request, next: Next) -> R
         ),
     );
     response
+}
+
+/// Why `req` comes from another site's page, if it does: its `Origin` is not the page's
+/// own, or the browser marks it `Sec-Fetch-Site: cross-site` or `same-site`. The Host check
+/// cannot see this: a page on any site can send a request to `127.0.0.1:PORT`, Host and
+/// all, and a plain-text POST needs no preflight (CSRF). Clients that are not browsers send
+/// neither header and pass; a browser sends `Origin` on every POST and `Sec-Fetch-Site`
+/// on every request.
+fn cross_site(req: &Request, host: &str) -> Option<String> {
+    let shown = |v: &HeaderValue| format!("{:?}", String::from_utf8_lossy(v.as_bytes()));
+    if let Some(origin) = req.headers().get(header::ORIGIN)
+        && origin.as_bytes() != format!("http://{host}").as_bytes()
+    {
+        return Some(format!("Origin {}", shown(origin)));
+    }
+    match req.headers().get("sec-fetch-site") {
+        Some(site) if !matches!(site.as_bytes(), b"same-origin" | b"none") => {
+            Some(format!("Sec-Fetch-Site {}", shown(site)))
+        }
+        _ => None,
+    }
 }
 
 const INDEX_HTML: &str = include_str!("assets/index.html");

@@ -52,6 +52,18 @@ pub fn request(
     host: Option<&str>,
     body: Option<&[u8]>,
 ) -> Response {
+    request_with(addr, method, path, host, &[], body)
+}
+
+/// [`request`] with more headers (`Origin`, `Sec-Fetch-Site`, ...).
+pub fn request_with(
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    host: Option<&str>,
+    headers: &[(&str, &str)],
+    body: Option<&[u8]>,
+) -> Response {
     let mut stream = TcpStream::connect(addr).expect("connect");
     stream
         .set_read_timeout(Some(Duration::from_secs(120)))
@@ -59,6 +71,9 @@ pub fn request(
     let mut head = format!("{method} {path} HTTP/1.1\r\nConnection: close\r\n");
     if let Some(h) = host {
         head.push_str(&format!("Host: {h}\r\n"));
+    }
+    for (k, v) in headers {
+        head.push_str(&format!("{k}: {v}\r\n"));
     }
     if let Some(b) = body {
         head.push_str(&format!(

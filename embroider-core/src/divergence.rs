@@ -10,7 +10,7 @@
 
 use crate::error::{Error, require_positive};
 use crate::field::{DensityField, DirectionField};
-use crate::geom::{Point, Vector, pt};
+use crate::geom::{BBox, Point, Vector, pt};
 use crate::grid::GridSpec;
 use crate::region::Region;
 
@@ -31,6 +31,27 @@ pub struct Divergence {
 /// node), a 2.2 m square at the default 0.4 mm spacing. Like the preview's pixel cap, it
 /// turns an absurd size into an error instead of an allocation failure.
 pub const MAX_GRID_NODES: usize = 32 << 20;
+
+/// Refuses ([`Error::GridTooLarge`]) a grid of the given spacing over `b`, with `margin`
+/// extra nodes per side, of more than [`MAX_GRID_NODES`] nodes. Counted in floating point,
+/// so an absurd size cannot overflow.
+pub(crate) fn require_grid(
+    what: &'static str,
+    b: BBox,
+    spacing: f64,
+    margin: f64,
+) -> Result<(), Error> {
+    let nodes = (b.width() / spacing + 2.0 * margin) * (b.height() / spacing + 2.0 * margin);
+    if nodes <= MAX_GRID_NODES as f64 {
+        Ok(())
+    } else {
+        Err(Error::GridTooLarge {
+            what,
+            nodes,
+            max: MAX_GRID_NODES as f64,
+        })
+    }
+}
 
 /// Sub-samples per axis when measuring the share of a dual cell inside the region.
 const SUB: usize = 4;
@@ -68,14 +89,7 @@ impl Divergence {
     {
         require_positive("spacing", spacing)?;
         let b = region.bbox();
-        let nodes = (b.width() / spacing + 4.0) * (b.height() / spacing + 4.0);
-        if !(nodes <= MAX_GRID_NODES as f64) {
-            return Err(Error::GridTooLarge {
-                what: "divergence",
-                nodes,
-                max: MAX_GRID_NODES as f64,
-            });
-        }
+        require_grid("divergence", b, spacing, 2.0)?;
         let spec = GridSpec::covering(b, spacing, 1);
         let (inside, weight) = inside_shares(region, &spec);
         let z = sample_z(&spec, &inside, direction, density);

@@ -65,6 +65,7 @@ mod region;
 #[cfg(feature = "engine")]
 mod regularize;
 mod sampling;
+mod singular;
 #[cfg(feature = "engine")]
 mod sparse;
 mod streamlines;
@@ -92,6 +93,7 @@ pub use regularize::{
     regularize,
 };
 pub use sampling::{BoundarySamples, InteriorSamples, Leaf, sample_boundary, sample_interior};
+pub use singular::{SingularKind, SingularParams, SingularPoint, singular_points};
 pub use streamlines::{EngineParams, EngineStats, Streamline, Streamlines, streamlines};
 pub use thread::{BUILTIN_CATALOGUES, Catalogue, Thread};
 pub use trace::{EndReason, SourceKind, TraceParams, trace};

@@ -320,13 +320,25 @@ fn summary(
             || "one thread".to_owned(),
             |f| format!("{} at {:.0} %", thread(f), 100.0 * g.foreground_share),
         );
+        // Listed only where there are some, so designs without them print as before.
+        let singular: String = g
+            .singular_points
+            .iter()
+            .map(|s| {
+                format!(
+                    "; {} ({:+}) at ({:.1}, {:.1}) mm",
+                    s.kind, s.index, s.position_mm[0], s.position_mm[1]
+                )
+            })
+            .collect();
         outln!(
-            "  {}: predicted dE00 {:.1} (p90 {:.1}); {} under {}",
+            "  {}: predicted dE00 {:.1} (p90 {:.1}); {} under {}{}",
             g.label,
             g.predicted_delta_e,
             g.predicted_delta_e_p90,
             thread(g.background_thread),
-            fg
+            fg,
+            singular
         )?;
     }
     for p in formats

@@ -118,6 +118,9 @@ pub enum RegionError {
     /// The direction field from the strokes (`embroider-fields`).
     #[error("direction field: {0}")]
     Field(#[source] embroider_fields::Error),
+    /// The search for the direction field's singular points (`embroider-core`).
+    #[error("singular points: {0}")]
+    Singular(#[source] embroider_core::Error),
     /// The foreground's density from the tone (`embroider-fields`).
     #[error("density: {0}")]
     Density(#[source] embroider_fields::Error),

@@ -54,7 +54,8 @@ pub use error::{Error, RegionError, one_line};
 pub use live::{LiveDesign, Rerun};
 pub use metrics::{
     CountsReport, HISTOGRAM_BIN_MM, HISTOGRAM_BINS, LONG_STITCH_MM, LayerReport, LayerTimings,
-    RegionReport, Report, SHORT_STITCH_MM, Stats, StitchHistogram, ThreadReport, Timings,
+    RegionReport, Report, SHORT_STITCH_MM, SingularPointReport, Stats, StitchHistogram,
+    ThreadReport, Timings,
 };
 pub use pipeline::{
     BYTES_PER_AREA_CELL, BYTES_PER_GRID_CELL, DEFAULT_PALETTE, DEFAULT_TRADE_OFF, MAX_CONNECTOR_MM,

@@ -25,7 +25,7 @@ use rayon::prelude::*;
 
 use crate::metrics::Timings;
 use crate::pipeline::region::{
-    Colors, KeptRegion, LayerWork, RegionWork, background_layer, field_and_background,
+    Colors, FieldInfo, KeptRegion, LayerWork, RegionWork, background_layer, field_and_background,
     foreground_layer, region_colors, region_look, resolve_region,
 };
 use crate::pipeline::{Session, check_work, design_threads, design_warnings, ms, run};
@@ -446,7 +446,7 @@ struct Retrace {
 #[derive(Default)]
 struct Fresh {
     look: Option<(embroider_color::RegionLook, f64)>,
-    field: Option<(embroider_fields::StrokeField, f64)>,
+    field: Option<(embroider_fields::StrokeField, FieldInfo)>,
     background: Option<LayerWork>,
 }
 
@@ -478,8 +478,8 @@ fn fresh_region(
         f.look = Some(region_look(r, image, &design.transform, params)?);
     }
     if rt.field {
-        let (field, field_ms, background) = field_and_background(r, params, true)?;
-        f.field = Some((field, field_ms));
+        let (field, field_info, background) = field_and_background(r, params, true)?;
+        f.field = Some((field, field_info));
         f.background = Some(background);
     } else if rt.background {
         let field = &kept(&old[rt.from.expect("checked")]).field;
@@ -508,7 +508,7 @@ fn merge(
     rerun.traced_layers += usize::from(fresh.background.is_some());
     let background = fresh.background.or(o.background).expect(KEPT);
     let (look, look_ms) = fresh.look.or(o.look).expect(KEPT);
-    let (field, field_ms) = fresh.field.or(o.field).expect(KEPT);
+    let (field, field_info) = fresh.field.or(o.field).expect(KEPT);
     let (prediction, foreground, density, colors) = match fg {
         Some(f) => {
             rerun.traced_layers += usize::from(f.layer.is_some());
@@ -526,7 +526,7 @@ fn merge(
         background,
         foreground,
         look_ms,
-        field_ms,
+        field_info,
         kept: Some(KeptRegion {
             look,
             field,
@@ -544,7 +544,7 @@ struct Parts {
     background: Option<LayerWork>,
     foreground: Option<Option<LayerWork>>,
     look: Option<(embroider_color::RegionLook, f64)>,
-    field: Option<(embroider_fields::StrokeField, f64)>,
+    field: Option<(embroider_fields::StrokeField, FieldInfo)>,
     density: Option<Option<embroider_fields::RasterDensity>>,
     colors: Option<Colors>,
 }
@@ -557,7 +557,7 @@ impl Parts {
             background: Some(w.background),
             foreground: Some(w.foreground),
             look: Some((kr.look, w.look_ms)),
-            field: Some((kr.field, w.field_ms)),
+            field: Some((kr.field, w.field_info)),
             density: Some(kr.density),
             colors: Some(kr.colors),
         }

@@ -7,7 +7,9 @@
 //! Everything here is plain data that serialises to JSON with serde; the CLI writes it with
 //! `--report` and `--json`. Timings are the only values that change from run to run.
 
-use embroider_core::{DensityEdge, DirectionField, EngineStats, Point};
+use embroider_core::{
+    DensityEdge, DirectionField, EngineStats, Point, SingularKind, SingularPoint,
+};
 use serde::Serialize;
 
 use embroider_stitch::{Command, Design, JoinedPath};
@@ -332,6 +334,38 @@ pub struct RegionReport {
     pub look_ms: f64,
     /// Direction field interpolation wall time, in ms.
     pub field_ms: f64,
+    /// The direction field's singular points (issue 16), found on a grid at the thread
+    /// width; none in a field without whirls, radial centres or saddles.
+    pub singular_points: Vec<SingularPointReport>,
+    /// The singular-point search's wall time, in ms.
+    pub singular_ms: f64,
+}
+
+/// A singular point of a region's direction field.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SingularPointReport {
+    /// Where it is, in design mm (`[x, y]`, y down).
+    pub position_mm: [f64; 2],
+    /// Its Poincare index: +1 for a source, sink or vortex, -1 for a saddle.
+    pub index: i32,
+    /// `source`, `sink`, `vortex`, `saddle` or `other`.
+    pub kind: &'static str,
+}
+
+impl From<&SingularPoint> for SingularPointReport {
+    fn from(s: &SingularPoint) -> SingularPointReport {
+        SingularPointReport {
+            position_mm: [s.position.x, s.position.y],
+            index: s.index,
+            kind: match s.kind {
+                SingularKind::Source => "source",
+                SingularKind::Sink => "sink",
+                SingularKind::Vortex => "vortex",
+                SingularKind::Saddle => "saddle",
+                _ => "other",
+            },
+        }
+    }
 }
 
 /// Record counts of the design as written.

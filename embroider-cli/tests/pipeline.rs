@@ -4,7 +4,7 @@
 use embroider_cli::{Palette, PipelineParams, SewingOrder, convert, demo_document};
 
 use embroider_core::pt;
-use embroider_fields::LabelmeDocument;
+use embroider_fields::{DesignOptions, LabelmeDocument};
 use embroider_stitch::{Command, Design, Format};
 use image::{ImageEncoder, Rgb, RgbImage};
 
@@ -75,6 +75,20 @@ fn demo_design_sews_cleanly() {
     let json: serde_json::Value = serde_json::to_value(report).unwrap();
     assert_eq!(json["regions"][1]["layers"][1]["layer"], "foreground");
     assert!(json["timings"]["total_ms"].as_f64().unwrap() > 0.0);
+
+    // The strokes round the disc make one vortex at its centre (issue 16); the leaf's
+    // field has none.
+    let design = doc
+        .to_design(&DesignOptions::DEFAULT.with_size_mm(40.0))
+        .unwrap();
+    assert!(report.regions[0].singular_points.is_empty());
+    let s = &report.regions[1].singular_points;
+    assert_eq!(s.len(), 1, "{s:?}");
+    assert_eq!((s[0].index, s[0].kind), (1, "vortex"));
+    let c = design.regions[1].region.centroid();
+    let d = (pt(s[0].position_mm[0], s[0].position_mm[1]) - c).norm();
+    assert!(d < 1.0, "{s:?}: {d:.2} mm from the disc's centre {c:?}");
+    assert_eq!(json["regions"][1]["singular_points"][0]["kind"], "vortex");
 }
 
 /// A design with one flat region (a uniform square) and one shaded region (a gradient).

@@ -7,7 +7,7 @@ use std::time::Instant;
 use embroider_color::{Color, Prediction, RegionLook, RgbImage, ThreadColor as _};
 use embroider_core::{
     DensityField, DirectionField, EngineParams, Point, Region, RegularizeParams, Regularizer,
-    Rotated, Weights, streamlines,
+    Rotated, SingularParams, SingularPoint, Weights, singular_points, streamlines,
 };
 use embroider_fields::{DesignRegion, PixelTransform, RasterDensity, StrokeField};
 use rayon::prelude::*;
@@ -51,6 +51,18 @@ pub(crate) fn region_colors(assignment: &embroider_color::ThreadAssignment, k: u
     (color(a.background), a.foreground.map(color))
 }
 
+/// What the pipeline learnt about a region's direction field, for the report; it moves
+/// with the field (a live design keeps both until the strokes change).
+#[derive(Debug, Clone)]
+pub(crate) struct FieldInfo {
+    /// Interpolation wall time, in ms.
+    pub(crate) ms: f64,
+    /// The field's singular points (issue 16), found at the thread width.
+    pub(crate) singular_points: Vec<SingularPoint>,
+    /// Their search's wall time, in ms.
+    pub(crate) singular_ms: f64,
+}
+
 /// One region before threads are chosen: its colours, field and background layer (the
 /// background's lines do not depend on the threads).
 pub(crate) struct RegionPrep {
@@ -58,7 +70,7 @@ pub(crate) struct RegionPrep {
     pub(crate) field: StrokeField,
     pub(crate) background: LayerWork,
     pub(crate) look_ms: f64,
-    pub(crate) field_ms: f64,
+    pub(crate) field_info: FieldInfo,
 }
 
 /// One region's layers and predicted look.
@@ -67,7 +79,7 @@ pub(crate) struct RegionWork {
     pub(crate) background: LayerWork,
     pub(crate) foreground: Option<LayerWork>,
     pub(crate) look_ms: f64,
-    pub(crate) field_ms: f64,
+    pub(crate) field_info: FieldInfo,
     /// For a live design: what a later change re-uses.
     pub(crate) kept: Option<KeptRegion>,
 }
@@ -143,13 +155,13 @@ pub(crate) fn prepare_region(
     keep: bool,
 ) -> Result<RegionPrep, RegionError> {
     let (look, look_ms) = region_look(r, image, transform, params)?;
-    let (field, field_ms, background) = field_and_background(r, params, keep)?;
+    let (field, field_info, background) = field_and_background(r, params, keep)?;
     Ok(RegionPrep {
         look,
         field,
         background,
         look_ms,
-        field_ms,
+        field_info,
     })
 }
 
@@ -176,18 +188,29 @@ pub(crate) fn region_look(
     Ok((look, ms(t)))
 }
 
-/// The region's direction field (and its time in ms) and its background layer.
+/// The region's direction field (with its time and singular points) and its background
+/// layer.
 pub(crate) fn field_and_background(
     r: &DesignRegion,
     params: &PipelineParams,
     keep: bool,
-) -> Result<(StrokeField, f64, LayerWork), RegionError> {
+) -> Result<(StrokeField, FieldInfo, LayerWork), RegionError> {
     let t = Instant::now();
     let field =
         StrokeField::build(&r.region, &r.strokes, &params.field).map_err(RegionError::Field)?;
     let field_ms = ms(t);
+    // Reported only: no stage reads them yet (holes round them are later work).
+    let t = Instant::now();
+    let singular = SingularParams::DEFAULT.with_spacing_mm(params.thread_mm);
+    let singular_points =
+        singular_points(&field, &r.region, &singular).map_err(RegionError::Singular)?;
+    let info = FieldInfo {
+        ms: field_ms,
+        singular_points,
+        singular_ms: ms(t),
+    };
     let background = background_layer(r, &field, params, keep)?;
-    Ok((field, field_ms, background))
+    Ok((field, info, background))
 }
 
 /// The background layer: uniform density `1 / b`, the lines turned by the background
@@ -237,7 +260,7 @@ pub(crate) fn foreground_work(
         background: p.background,
         foreground,
         look_ms: p.look_ms,
-        field_ms: p.field_ms,
+        field_info: p.field_info,
         kept: keep.then_some(KeptRegion {
             look: p.look,
             field: p.field,

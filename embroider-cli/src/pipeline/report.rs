@@ -6,7 +6,9 @@ use embroider_fields::{DesignRegion, LabelmeDesign};
 
 use embroider_stitch::Design;
 
-use crate::metrics::{CountsReport, RegionReport, Report, StitchHistogram, ThreadReport, Timings};
+use crate::metrics::{
+    CountsReport, RegionReport, Report, SingularPointReport, StitchHistogram, ThreadReport, Timings,
+};
 
 use super::region::RegionWork;
 use super::{PipelineParams, SewingOrder};
@@ -67,7 +69,14 @@ pub(super) fn build_report(
             foreground_share: w.prediction.foreground_share,
             layers,
             look_ms: w.look_ms,
-            field_ms: w.field_ms,
+            field_ms: w.field_info.ms,
+            singular_points: w
+                .field_info
+                .singular_points
+                .iter()
+                .map(SingularPointReport::from)
+                .collect(),
+            singular_ms: w.field_info.singular_ms,
         });
     }
     let size = design

@@ -75,8 +75,12 @@ impl std::fmt::Debug for LiveDesign {
 impl LiveDesign {
     /// Runs the whole pipeline on `doc` with `params`.
     pub fn new(doc: LabelmeDocument, params: PipelineParams) -> Result<LiveDesign, Error> {
-        let (output, session) = run(&doc, &params, &mut |_| {}, true)?;
-        let image = session.inputs.design.image_bytes()?.into_owned();
+        let (output, mut session) = run(&doc, &params, &mut |_| {}, true)?;
+        let image = session
+            .inputs
+            .image_bytes
+            .take()
+            .expect("a live run keeps the image bytes");
         Ok(LiveDesign {
             doc,
             params,

@@ -305,6 +305,18 @@ pub struct ThreadReport {
     pub hex: String,
 }
 
+impl ThreadReport {
+    /// The report of thread `t`.
+    pub(crate) fn of(t: &embroider_core::Thread) -> ThreadReport {
+        ThreadReport {
+            brand: t.brand.clone(),
+            code: t.code.clone(),
+            name: t.name.clone(),
+            hex: t.hex(),
+        }
+    }
+}
+
 /// The report of one region.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RegionReport {

@@ -382,7 +382,7 @@ pub(crate) fn run(
 ) -> Result<(PipelineOutput, Session), Error> {
     let start = Instant::now();
     let src = doc.source_name().to_owned();
-    let inputs = read_inputs(doc, params, &src)?;
+    let inputs = read_inputs(doc, params, &src, keep)?;
     let read_ms = ms(start);
     let design = &inputs.design;
     progress(Progress::Started {
@@ -468,16 +468,20 @@ pub(crate) struct Inputs {
     pub(crate) design: LabelmeDesign,
     pub(crate) catalogue: Option<Catalogue>,
     pub(crate) image: RgbImage,
+    /// The image file's bytes, kept only for a live design (which serves them).
+    pub(crate) image_bytes: Option<Vec<u8>>,
     pub(crate) warnings: Vec<String>,
 }
 
 /// Validates the parameters, converts the document to mm, resolves the palette (a misspelt
 /// name or a bad file fails at once), refuses work over the memory budget and decodes the
-/// image: everything that can fail on the user's input before a region is touched.
+/// image: everything that can fail on the user's input before a region is touched. With
+/// `keep`, the image file's bytes are kept too.
 pub(crate) fn read_inputs(
     doc: &LabelmeDocument,
     params: &PipelineParams,
     src: &str,
+    keep: bool,
 ) -> Result<Inputs, Error> {
     params.validate().map_err(|e| Error::Params {
         source_name: src.to_owned(),
@@ -495,12 +499,13 @@ pub(crate) fn read_inputs(
         source_name: src.to_owned(),
         source: Box::new(source),
     })?;
-    drop(bytes);
+    let image_bytes = keep.then(|| bytes.into_owned());
     let warnings = design_warnings(&design, &image);
     Ok(Inputs {
         design,
         catalogue,
         image,
+        image_bytes,
         warnings,
     })
 }

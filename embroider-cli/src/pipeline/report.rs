@@ -42,15 +42,7 @@ pub(super) fn build_report(
     }
     let threads: Vec<ThreadReport> = used
         .iter()
-        .map(|&i| {
-            let t = &cat.threads[i];
-            ThreadReport {
-                brand: t.brand.clone(),
-                code: t.code.clone(),
-                name: t.name.clone(),
-                hex: t.hex(),
-            }
-        })
+        .map(|&i| ThreadReport::of(&cat.threads[i]))
         .collect();
     let slot = |i: usize| used.iter().position(|&u| u == i).unwrap_or(0);
     let mut region_reports = Vec::with_capacity(work.len());

@@ -8,8 +8,8 @@ use axum::extract::rejection::BytesRejection;
 use axum::extract::{Path, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use embroider_core::{Thread, pt};
-use embroider_fields::serde_json::{self, Map, Value, json};
+use embroider_core::pt;
+use embroider_fields::serde_json::{self, Value, json};
 use embroider_fields::{LabelmeDocument, MAX_COORDINATE_PX, Shape, ShapeRole};
 use embroider_stitch::{Command, Format};
 use serde::Deserialize;
@@ -374,13 +374,7 @@ fn apply(doc: &LabelmeDocument, edit: Edit) -> Result<LabelmeDocument, ApiError>
                         ))
                     })?,
             };
-            let kind = if points.len() == 2 {
-                "line"
-            } else {
-                "linestrip"
-            };
-            doc.shapes
-                .push(new_shape(format!("direction-{number}"), kind, points));
+            doc.shapes.push(stroke_shape(number, &points));
         }
         Edit::DeleteShape { shape } => {
             shape_mut(&mut doc, shape)?;
@@ -401,15 +395,11 @@ fn apply(doc: &LabelmeDocument, edit: Edit) -> Result<LabelmeDocument, ApiError>
                 None => longest_extent(&points),
             };
             let next = regions(&doc).map(|(n, _)| n).max().map_or(1, |n| n + 1);
-            doc.shapes
-                .push(new_shape(format!("region-{next}"), "polygon", points));
-            let kind = if stroke.len() == 2 {
-                "line"
-            } else {
-                "linestrip"
-            };
-            doc.shapes
-                .push(new_shape(format!("direction-{next}"), kind, stroke));
+            doc.shapes.push(Shape::polygon(
+                format!("region-{next}"),
+                pixel_points(&points),
+            ));
+            doc.shapes.push(stroke_shape(next, &stroke));
         }
     }
     Ok(doc)
@@ -436,16 +426,18 @@ fn longest_extent(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
     vec![pull(a), pull(b)]
 }
 
-fn new_shape(label: String, shape_type: &str, points: Vec<[f64; 2]>) -> Shape {
-    Shape {
-        label,
-        points,
-        group_id: None,
-        description: None,
-        shape_type: shape_type.to_owned(),
-        flags: Map::new(),
-        extra: Map::new(),
-    }
+/// A stroke `direction-{number}`: a `line` of two points, a `linestrip` of more.
+fn stroke_shape(number: u32, points: &[[f64; 2]]) -> Shape {
+    let kind = if points.len() == 2 {
+        "line"
+    } else {
+        "linestrip"
+    };
+    Shape::new(format!("direction-{number}"), kind, pixel_points(points))
+}
+
+fn pixel_points(points: &[[f64; 2]]) -> impl Iterator<Item = embroider_core::Point> + '_ {
+    points.iter().map(|&[x, y]| pt(x, y))
 }
 
 fn shape_mut(doc: &mut LabelmeDocument, shape: usize) -> Result<&mut Shape, ApiError> {
@@ -533,14 +525,6 @@ fn px(v: f64) -> f64 {
     (v * 100.0).round() / 100.0
 }
 
-fn thread_json(t: &Thread) -> Value {
-    json!({ "brand": t.brand, "code": t.code, "name": t.name, "hex": t.hex() })
-}
-
-fn report_thread(t: &ThreadReport) -> Value {
-    json!({ "brand": t.brand, "code": t.code, "name": t.name, "hex": t.hex })
-}
-
 /// Everything the page draws (see `docs/serve.md`).
 fn state_json(shared: &Shared, s: &Session) -> Value {
     let live = &s.live;
@@ -598,7 +582,7 @@ fn state_json(shared: &Shared, s: &Session) -> Value {
             }
             runs.extend((run.len() >= 4).then_some(run));
             json!({
-                "thread": block.thread.map(thread_json),
+                "thread": block.thread.map(ThreadReport::of),
                 "width_px": width_px,
                 "runs": runs,
             })
@@ -612,8 +596,8 @@ fn state_json(shared: &Shared, s: &Session) -> Value {
                 "number": r.number,
                 "label": r.label,
                 "flat": r.flat,
-                "background": report.threads.get(r.background_thread).map(report_thread),
-                "foreground": r.foreground_thread.and_then(|i| report.threads.get(i)).map(report_thread),
+                "background": report.threads.get(r.background_thread),
+                "foreground": r.foreground_thread.and_then(|i| report.threads.get(i)),
                 "predicted_delta_e": r.predicted_delta_e,
                 "stitches": r.layers.iter().map(|l| l.stitches).sum::<usize>(),
             })

@@ -203,10 +203,7 @@ impl LiveDesign {
             .map(|r| {
                 let before = old.regions.iter().position(|o| o.number == r.number);
                 match before {
-                    Some(k)
-                        if same_frame
-                            && old.regions[k].region.vertices() == r.region.vertices() =>
-                    {
+                    Some(k) if same_frame && old.regions[k].region.rings().eq(r.region.rings()) => {
                         Retrace {
                             from: Some(k),
                             look: false,

@@ -85,17 +85,14 @@ impl PixelMask {
             return Err(empty());
         }
         let (j_lo, j_hi) = (j_lo as u32, j_hi as u32);
-        let verts = region.vertices();
-        let n = verts.len();
         // Spans per row, as half-open column ranges [a, b).
         let mut spans: Vec<(u32, u32, u32)> = Vec::new();
         let mut xs: Vec<f64> = Vec::new();
         for j in j_lo..=j_hi {
             let y = f64::from(j) + 0.5;
             xs.clear();
-            for k in 0..n {
-                let a = verts[k];
-                let b = verts[(k + 1) % n];
+            // Every ring's edges: the even-odd rule leaves the holes out.
+            for (a, b) in region.edges() {
                 // Half-open in y: a vertex exactly on the line counts for one edge only.
                 if (a.y > y) != (b.y > y) {
                     xs.push(a.x + (y - a.y) / (b.y - a.y) * (b.x - a.x));

@@ -70,6 +70,55 @@ pub enum Error {
         /// y of a point the two edges share.
         y: f64,
     },
+    /// A hole is not a simple polygon on its own (the message of the outline check, for the
+    /// hole).
+    #[error("hole {hole}: {source}")]
+    Hole {
+        /// The hole's position in the list given to [`crate::Region::with_holes`].
+        hole: usize,
+        /// What is wrong with it.
+        source: Box<Error>,
+    },
+    /// A hole's outline crosses or touches the region's outline.
+    #[error("hole {hole} crosses the outline at ({x:.3}, {y:.3}) mm")]
+    HoleCrossesOutline {
+        /// The hole's position in the list.
+        hole: usize,
+        /// x of a point they share.
+        x: f64,
+        /// y of a point they share.
+        y: f64,
+    },
+    /// Two holes cross or touch.
+    #[error("holes {first} and {second} cross at ({x:.3}, {y:.3}) mm")]
+    HolesCross {
+        /// The first hole's position in the list.
+        first: usize,
+        /// The second's.
+        second: usize,
+        /// x of a point they share.
+        x: f64,
+        /// y of a point they share.
+        y: f64,
+    },
+    /// A hole lies outside the outline.
+    #[error("hole {hole} lies outside the outline (its vertex 0 at ({x:.3}, {y:.3}) mm)")]
+    HoleOutside {
+        /// The hole's position in the list.
+        hole: usize,
+        /// x of its first vertex.
+        x: f64,
+        /// y of its first vertex.
+        y: f64,
+    },
+    /// A hole lies inside another hole.
+    #[error("hole {hole} lies inside hole {other}")]
+    HoleInHole {
+        /// The inner hole's position in the list.
+        hole: usize,
+        /// The hole around it.
+        other: usize,
+    },
     /// A parameter is NaN, infinite, zero or negative where it must be positive, or out of
     /// its range.
     #[error("parameter {name} = {value} is invalid: {reason}")]

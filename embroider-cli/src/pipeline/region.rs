@@ -173,13 +173,13 @@ pub(crate) fn region_look(
     params: &PipelineParams,
 ) -> Result<(RegionLook, f64), RegionError> {
     let t = Instant::now();
-    let px: Vec<Point> = r
-        .region
-        .vertices()
-        .iter()
-        .map(|&p| transform.to_px(p))
-        .collect();
-    let px_region = Region::new(px).map_err(RegionError::Outline)?;
+    let to_px =
+        |ring: &[Point]| -> Vec<Point> { ring.iter().map(|&p| transform.to_px(p)).collect() };
+    let px_region = Region::with_holes(
+        to_px(r.region.vertices()),
+        r.region.holes().map(to_px).collect(),
+    )
+    .map_err(RegionError::Outline)?;
     let look_params = params
         .look
         .with_blur_px(params.look_mm / transform.mm_per_px);

@@ -23,7 +23,8 @@ pub(super) struct EdgeGrid {
 }
 
 impl EdgeGrid {
-    pub(super) fn build(v: &[Point], bbox: BBox) -> EdgeGrid {
+    /// The grid of the edges `v[i] -> v[next[i]]`.
+    pub(super) fn build(v: &[Point], next: &[u32], bbox: BBox) -> EdgeGrid {
         let n = v.len();
         let w = bbox.width().max(bbox.longest_side() * 1e-3);
         let h = bbox.height().max(bbox.longest_side() * 1e-3);
@@ -49,7 +50,7 @@ impl EdgeGrid {
         let mut pairs: Vec<(u32, u32)> = Vec::with_capacity(n * 4);
         let mut rows: Vec<(u32, u32)> = Vec::with_capacity(n * 2);
         for i in 0..n {
-            let (a, b) = (v[i], v[(i + 1) % n]);
+            let (a, b) = (v[i], v[next[i] as usize]);
             grid.for_cells_on_segment(a, b, |c| pairs.push((c as u32, i as u32)));
             let (r0, r1) = (grid.row_of(a.y.min(b.y)), grid.row_of(a.y.max(b.y)));
             for r in r0..=r1 {
@@ -66,7 +67,7 @@ impl EdgeGrid {
             let y = origin.y + (r as f64 + 0.5) * cell;
             let mut xs: Vec<f64> = Vec::new();
             for &e in grid.row_edges(r) {
-                let (a, b) = (v[e as usize], v[(e as usize + 1) % n]);
+                let (a, b) = (v[e as usize], v[next[e as usize] as usize]);
                 if (a.y > y) != (b.y > y) {
                     xs.push(a.x + (y - a.y) / (b.y - a.y) * (b.x - a.x));
                 }
@@ -121,8 +122,12 @@ impl EdgeGrid {
     }
 
     /// The edge nearest to `p`: `(edge, t, point, distance)`, by a ring search over cells.
-    pub(super) fn nearest_edge(&self, p: Point, v: &[Point]) -> (usize, f64, Point, f64) {
-        let n = v.len();
+    pub(super) fn nearest_edge(
+        &self,
+        p: Point,
+        v: &[Point],
+        next: &[u32],
+    ) -> (usize, f64, Point, f64) {
         let cx = self.col_of(p.x) as isize;
         let cy = self.row_of(p.y) as isize;
         let mut best = (usize::MAX, 0.0, p, f64::INFINITY);
@@ -130,7 +135,7 @@ impl EdgeGrid {
         let visit = |c: usize, best: &mut (usize, f64, Point, f64)| {
             for &e in self.cell_edges(c) {
                 let e = e as usize;
-                let (t, q) = closest_on_segment(p, v[e], v[(e + 1) % n]);
+                let (t, q) = closest_on_segment(p, v[e], v[next[e] as usize]);
                 let d = (p - q).norm();
                 if d < best.3 || (d == best.3 && e < best.0) {
                     *best = (e, t, q, d);

@@ -7,7 +7,7 @@ mod validate;
 use crate::error::Error;
 use crate::geom::{BBox, Point, Vector, closest_on_segment, cross, pt};
 use edge_grid::EdgeGrid;
-use validate::{collinear, find_self_intersection, segment_touch, shoelace};
+use validate::{collinear, find_self_intersection, inside_ring, segment_touch, shoelace};
 
 /// A point on the outline of a [`Region`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,17 +33,31 @@ pub struct OutlineHit {
     pub at: OutlinePoint,
 }
 
-/// A simple polygon in design millimetres: the outline of one region to embroider.
+/// The area to embroider, in design millimetres: a simple polygon, the outline, minus
+/// zero or more simple polygons inside it, the holes (section 4.6 of the paper asks for
+/// holed regions to be split; we take them whole).
 ///
-/// Invariants, established by [`Region::new`]: at least 3 vertices, all finite, no two
-/// consecutive vertices equal (the last and first included), non-zero area, no two edges that
-/// cross or touch except neighbours at their shared vertex, and the vertices ordered so the
-/// shoelace area is positive. With y down that is clockwise on screen; the outward normal of
-/// the edge `a -> b` is `(b - a)` turned by -90 degrees, `(dy, -dx) / |b - a|`.
+/// Invariants, established by [`Region::new`] and [`Region::with_holes`]: every ring (the
+/// outline, each hole) has at least 3 vertices, all finite, no two consecutive vertices equal
+/// (the last and first included), non-zero area, no two edges anywhere that cross or touch
+/// except neighbours at their shared vertex, every hole strictly inside the outline and
+/// outside every other hole. The outline is ordered so its shoelace area is positive (with y
+/// down that is clockwise on screen), each hole the other way round, so for every edge
+/// `a -> b` of any ring the outward normal (pointing out of the material: out of the
+/// outline, into a hole) is `(b - a)` turned by -90 degrees, `(dy, -dx) / |b - a|`.
+///
+/// Edges are numbered over all rings, the outline's first: edge `i` runs from vertex `i` of
+/// [`Region::ring_vertices`] to the next vertex of its own ring. Arclengths run over the
+/// rings in that order, so `[0, perimeter)` covers the outline and then each hole.
 #[derive(Debug, Clone)]
 pub struct Region {
+    /// Every ring's vertices, the outline's first, each ring in its normalised order.
     vertices: Vec<Point>,
-    /// `cum[i]` is the arclength at vertex `i`; `cum[n]` the perimeter.
+    /// `rings[k]..rings[k + 1]` are ring `k`'s vertices; ring 0 is the outline.
+    rings: Vec<usize>,
+    /// `next[i]`: the vertex after `i` on its ring (edge `i` ends there).
+    next: Vec<u32>,
+    /// `cum[i]` is the arclength at vertex `i`; `cum[n]` the perimeter of all rings.
     cum: Vec<f64>,
     area: f64,
     bbox: BBox,
@@ -57,76 +71,137 @@ impl Region {
     ///
     /// The outline is implicitly closed: do not repeat the first vertex at the end.
     pub fn new(vertices: Vec<Point>) -> Result<Region, Error> {
-        for (index, p) in vertices.iter().enumerate() {
-            if !p.x.is_finite() || !p.y.is_finite() {
-                return Err(Error::NonFinite {
-                    index,
-                    x: p.x,
-                    y: p.y,
-                });
-            }
+        Region::with_holes(vertices, Vec::new())
+    }
+
+    /// Validates an outline with holes and builds the spatial index. Each ring is implicitly
+    /// closed. Errors about a hole name it by its position in `holes`: [`Error::Hole`] for a
+    /// hole that is not a simple polygon, [`Error::HoleCrossesOutline`],
+    /// [`Error::HolesCross`], [`Error::HoleOutside`] and [`Error::HoleInHole`].
+    pub fn with_holes(outline: Vec<Point>, holes: Vec<Vec<Point>>) -> Result<Region, Error> {
+        let outline = normalise_ring(outline, true)?;
+        let mut vertices = outline;
+        let mut rings = vec![0, vertices.len()];
+        for (hole, ring) in holes.into_iter().enumerate() {
+            let ring = normalise_ring(ring, false).map_err(|source| Error::Hole {
+                hole,
+                source: Box::new(source),
+            })?;
+            vertices.extend(ring);
+            rings.push(vertices.len());
         }
         let n = vertices.len();
-        let mut distinct: Vec<Point> = vertices.clone();
-        distinct.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-        distinct.dedup();
-        if distinct.len() < 3 {
-            return Err(Error::TooFewVertices {
-                count: distinct.len(),
-            });
+        let mut next = Vec::with_capacity(n);
+        for k in 0..rings.len() - 1 {
+            let (lo, hi) = (rings[k], rings[k + 1]);
+            next.extend((lo + 1..hi).map(|i| i as u32));
+            next.push(lo as u32);
         }
-        for i in 0..n {
-            let prev = vertices[(i + n - 1) % n];
-            if vertices[i] == prev {
-                return Err(Error::RepeatedVertex {
-                    index: i,
-                    x: prev.x,
-                    y: prev.y,
+        if rings.len() > 2 {
+            // Each ring is simple on its own; what is left is where two rings meet.
+            if let Err(Error::SelfIntersection {
+                first,
+                second,
+                x,
+                y,
+            }) = find_self_intersection(&vertices, &next)
+            {
+                let ring_of = |e: usize| rings.partition_point(|&s| s <= e) - 1;
+                let (a, b) = (ring_of(first), ring_of(second));
+                return Err(if a == 0 {
+                    Error::HoleCrossesOutline { hole: b - 1, x, y }
+                } else {
+                    Error::HolesCross {
+                        first: a - 1,
+                        second: b - 1,
+                        x,
+                        y,
+                    }
                 });
             }
         }
-        let area = shoelace(&vertices);
-        let bbox = BBox::from_points(&vertices).expect("at least 3 vertices");
+        let outer = &vertices[..rings[1]];
+        let bbox = BBox::from_points(outer).expect("at least 3 vertices");
         let scale = bbox.longest_side();
-        if !(area.abs() > 1e-10 * scale * scale) {
-            // A bow-tie's lobes cancel out: name the crossing rather than the area, unless
-            // the outline is flat (every vertex on one line), where "no area" says it best.
-            if !collinear(&vertices, 1e-10 * scale) {
-                find_self_intersection(&vertices)?;
+        let eps = 1e-9 * (1.0 + scale);
+        let mut area = shoelace(outer);
+        // No ring meets another, so one vertex tells on which side of a ring a whole other
+        // ring lies.
+        for k in 1..rings.len() - 1 {
+            let ring = &vertices[rings[k]..rings[k + 1]];
+            let probe = ring[0];
+            if !inside_ring(outer, probe) {
+                return Err(Error::HoleOutside {
+                    hole: k - 1,
+                    x: probe.x,
+                    y: probe.y,
+                });
             }
-            return Err(Error::ZeroArea { area });
+            for j in 1..rings.len() - 1 {
+                if j != k && inside_ring(&vertices[rings[j]..rings[j + 1]], probe) {
+                    return Err(Error::HoleInHole {
+                        hole: k - 1,
+                        other: j - 1,
+                    });
+                }
+            }
+            area += shoelace(ring);
         }
-        let mut vertices = vertices;
-        if area < 0.0 {
-            // Keep vertex 0 first so error messages and arclengths refer to the user's vertex.
-            vertices[1..].reverse();
-        }
-        find_self_intersection(&vertices)?;
         let mut cum = Vec::with_capacity(n + 1);
         let mut acc = 0.0;
         cum.push(0.0);
         for i in 0..n {
-            acc += (vertices[(i + 1) % n] - vertices[i]).norm();
+            acc += (vertices[next[i] as usize] - vertices[i]).norm();
             cum.push(acc);
         }
-        let eps = 1e-9 * (1.0 + scale);
-        let grid = EdgeGrid::build(&vertices, bbox);
+        let grid = EdgeGrid::build(&vertices, &next, bbox);
         Ok(Region {
             vertices,
+            rings,
+            next,
             cum,
-            area: area.abs(),
+            area,
             bbox,
             eps,
             grid,
         })
     }
 
-    /// The vertices, positively oriented (see the type's documentation).
+    /// The outline's vertices, positively oriented (see the type's documentation). The
+    /// holes' vertices follow in [`Region::ring_vertices`].
     pub fn vertices(&self) -> &[Point] {
+        &self.vertices[..self.rings[1]]
+    }
+
+    /// Every ring's vertices in edge order: the outline's, then each hole's.
+    pub fn ring_vertices(&self) -> &[Point] {
         &self.vertices
     }
 
-    /// Number of vertices (and of edges).
+    /// The rings: the outline first, then the holes, each in its normalised order.
+    pub fn rings(&self) -> impl ExactSizeIterator<Item = &[Point]> + '_ {
+        self.rings.windows(2).map(|w| &self.vertices[w[0]..w[1]])
+    }
+
+    /// The holes, in the order given to [`Region::with_holes`], each oriented negatively.
+    pub fn holes(&self) -> impl ExactSizeIterator<Item = &[Point]> + '_ {
+        self.rings
+            .windows(2)
+            .skip(1)
+            .map(|w| &self.vertices[w[0]..w[1]])
+    }
+
+    /// Number of holes.
+    pub fn hole_count(&self) -> usize {
+        self.rings.len() - 2
+    }
+
+    /// The ring holding edge (or vertex) `i`: 0 for the outline, `k + 1` for hole `k`.
+    pub fn ring_of_edge(&self, i: usize) -> usize {
+        self.rings.partition_point(|&s| s <= i) - 1
+    }
+
+    /// Number of edges (and of vertices) over all rings.
     pub fn len(&self) -> usize {
         self.vertices.len()
     }
@@ -136,18 +211,18 @@ impl Region {
         false
     }
 
-    /// Edge `i` as `(start, end)`, wrapping at the last vertex.
+    /// Edge `i` as `(start, end)` (taken modulo [`Region::len`]).
     pub fn edge(&self, i: usize) -> (Point, Point) {
-        let n = self.vertices.len();
-        (self.vertices[i % n], self.vertices[(i + 1) % n])
+        let i = i % self.vertices.len();
+        (self.vertices[i], self.vertices[self.next[i] as usize])
     }
 
-    /// All edges, in order.
+    /// All edges, in order: the outline's, then each hole's.
     pub fn edges(&self) -> impl Iterator<Item = (Point, Point)> + '_ {
         (0..self.vertices.len()).map(|i| self.edge(i))
     }
 
-    /// The enclosed area in mm^2 (positive).
+    /// The enclosed area in mm^2 (positive, holes excluded).
     pub fn area(&self) -> f64 {
         self.area
     }
@@ -157,7 +232,7 @@ impl Region {
         self.bbox
     }
 
-    /// The outline's length in mm.
+    /// The length of all rings together in mm.
     pub fn perimeter(&self) -> f64 {
         self.cum[self.vertices.len()]
     }
@@ -167,14 +242,12 @@ impl Region {
         self.eps
     }
 
-    /// The centroid of the enclosed area.
+    /// The centroid of the enclosed area (holes excluded).
     pub fn centroid(&self) -> Point {
-        let n = self.vertices.len();
         let (mut cx, mut cy, mut a2) = (0.0, 0.0, 0.0);
         let o = self.vertices[0];
-        for i in 0..n {
-            let p = self.vertices[i] - o;
-            let q = self.vertices[(i + 1) % n] - o;
+        for (p, q) in self.edges() {
+            let (p, q) = (p - o, q - o);
             let c = cross(p, q);
             a2 += c;
             cx += (p.x + q.x) * c;
@@ -188,6 +261,16 @@ impl Region {
         let (a, b) = self.edge(i);
         let d = (b - a).normalize();
         Vector::new(d.y, -d.x)
+    }
+
+    /// The edge before edge `i` on its ring.
+    fn prev_edge(&self, i: usize) -> usize {
+        let k = self.ring_of_edge(i);
+        if i == self.rings[k] {
+            self.rings[k + 1] - 1
+        } else {
+            i - 1
+        }
     }
 
     /// Whether `p` lies in the closed region (points within [`Region::tolerance`] of the
@@ -260,7 +343,7 @@ impl Region {
 
     /// The closest point of the outline to `p`.
     pub fn closest_point(&self, p: Point) -> OutlinePoint {
-        let (edge, t, point, distance) = self.grid.nearest_edge(p, &self.vertices);
+        let (edge, t, point, distance) = self.grid.nearest_edge(p, &self.vertices, &self.next);
         let (a, b) = self.edge(edge);
         OutlinePoint {
             point,
@@ -281,14 +364,13 @@ impl Region {
     /// the normalised sum of the two edge normals, so it is continuous around convex corners.
     pub fn outward_normal(&self, p: Point) -> Vector {
         let c = self.closest_point(p);
-        let n = self.vertices.len();
         let len = (self.edge(c.edge).1 - self.edge(c.edge).0).norm();
         let tol = self.eps / len.max(self.eps);
         let here = self.edge_normal(c.edge);
         let other = if c.t <= tol {
-            Some(self.edge_normal((c.edge + n - 1) % n))
+            Some(self.edge_normal(self.prev_edge(c.edge)))
         } else if c.t >= 1.0 - tol {
-            Some(self.edge_normal((c.edge + 1) % n))
+            Some(self.edge_normal(self.next[c.edge] as usize))
         } else {
             None
         };
@@ -298,7 +380,8 @@ impl Region {
         }
     }
 
-    /// The point at arclength `s` from vertex 0 (taken modulo the perimeter).
+    /// The point at arclength `s` from vertex 0 (taken modulo the perimeter), counting the
+    /// rings in order (see the type's documentation).
     pub fn point_at(&self, s: f64) -> OutlinePoint {
         let per = self.perimeter();
         let s = s.rem_euclid(per);
@@ -393,6 +476,59 @@ impl Region {
             }
         })
     }
+}
+
+/// Checks one ring on its own (finite, at least 3 distinct vertices, no repeated neighbours,
+/// an area, no self-crossing) and orders it positively (`positive`, the outline) or
+/// negatively (a hole), keeping vertex 0 first so messages and arclengths refer to the
+/// user's vertex.
+fn normalise_ring(vertices: Vec<Point>, positive: bool) -> Result<Vec<Point>, Error> {
+    for (index, p) in vertices.iter().enumerate() {
+        if !p.x.is_finite() || !p.y.is_finite() {
+            return Err(Error::NonFinite {
+                index,
+                x: p.x,
+                y: p.y,
+            });
+        }
+    }
+    let n = vertices.len();
+    let mut distinct: Vec<Point> = vertices.clone();
+    distinct.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    distinct.dedup();
+    if distinct.len() < 3 {
+        return Err(Error::TooFewVertices {
+            count: distinct.len(),
+        });
+    }
+    for i in 0..n {
+        let prev = vertices[(i + n - 1) % n];
+        if vertices[i] == prev {
+            return Err(Error::RepeatedVertex {
+                index: i,
+                x: prev.x,
+                y: prev.y,
+            });
+        }
+    }
+    let next: Vec<u32> = (0..n).map(|i| ((i + 1) % n) as u32).collect();
+    let area = shoelace(&vertices);
+    let bbox = BBox::from_points(&vertices).expect("at least 3 vertices");
+    let scale = bbox.longest_side();
+    if !(area.abs() > 1e-10 * scale * scale) {
+        // A bow-tie's lobes cancel out: name the crossing rather than the area, unless
+        // the outline is flat (every vertex on one line), where "no area" says it best.
+        if !collinear(&vertices, 1e-10 * scale) {
+            find_self_intersection(&vertices, &next)?;
+        }
+        return Err(Error::ZeroArea { area });
+    }
+    let mut vertices = vertices;
+    if (area < 0.0) == positive {
+        vertices[1..].reverse();
+    }
+    find_self_intersection(&vertices, &next)?;
+    Ok(vertices)
 }
 
 #[cfg(test)]
@@ -511,6 +647,115 @@ mod tests {
             msg.starts_with("outline crosses itself at (5.000, 5.000) mm"),
             "{msg}"
         );
+    }
+
+    fn square_ring(x0: f64, y0: f64, s: f64) -> Vec<Point> {
+        vec![
+            pt(x0, y0),
+            pt(x0 + s, y0),
+            pt(x0 + s, y0 + s),
+            pt(x0, y0 + s),
+        ]
+    }
+
+    /// A 10 mm square with a 4 mm square hole in the middle, the hole given in either order.
+    #[test]
+    fn a_hole_is_outside_and_its_outline_a_boundary() {
+        for hole in [
+            square_ring(3.0, 3.0, 4.0),
+            square_ring(3.0, 3.0, 4.0).into_iter().rev().collect(),
+        ] {
+            let r = Region::with_holes(square_ring(0.0, 0.0, 10.0), vec![hole]).unwrap();
+            assert_eq!(r.hole_count(), 1);
+            assert_eq!(r.len(), 8);
+            assert_eq!(r.vertices().len(), 4);
+            assert!(shoelace(r.holes().next().unwrap()) < 0.0);
+            assert_eq!(r.area(), 84.0);
+            assert!((r.perimeter() - 56.0).abs() < 1e-12);
+            assert!((r.centroid() - pt(5.0, 5.0)).norm() < 1e-12);
+            assert!(r.contains(pt(1.0, 5.0)));
+            assert!(!r.contains(pt(5.0, 5.0)));
+            assert!(
+                r.contains(pt(3.0, 5.0)),
+                "the hole's outline belongs to the region"
+            );
+            // Inside the hole: 1 mm outside the region, its nearest boundary the hole's.
+            assert!((r.signed_distance(pt(5.0, 4.0)) - 1.0).abs() < 1e-12);
+            let c = r.closest_point(pt(5.0, 4.0));
+            assert_eq!(r.ring_of_edge(c.edge), 1);
+            assert_eq!(c.point, pt(5.0, 3.0));
+            // Out of the material is into the hole: from (5, 2), down (+y).
+            let n = r.outward_normal(pt(5.0, 2.5));
+            assert!((n - Vector::new(0.0, 1.0)).norm() < 1e-12, "{n:?}");
+            for i in 4..8 {
+                let (a, b) = r.edge(i);
+                let m = a + (b - a) * 0.5;
+                assert!(!r.contains(m + r.edge_normal(i) * 0.1));
+                assert!(r.contains(m - r.edge_normal(i) * 0.1));
+            }
+            // A step from the material into the hole stops on the hole's outline.
+            let h = r.clip_step(pt(5.0, 1.0), pt(5.0, 5.0)).unwrap();
+            assert_eq!(h.at.point, pt(5.0, 3.0));
+            assert_eq!(r.ring_of_edge(h.at.edge), 1);
+            assert!(r.first_crossing(pt(1.0, 1.0), pt(1.0, 9.0)).is_none());
+            // Arclength continues from the outline onto the hole.
+            let p = r.point_at(41.0);
+            assert_eq!(r.ring_of_edge(p.edge), 1);
+            assert!(r.point_at(40.0 + 16.0 - 1e-9).point.x - 3.0 < 1e-6);
+            assert_eq!(r.arclength_at_vertex(4), 40.0);
+        }
+    }
+
+    #[test]
+    fn hole_rejections() {
+        let outer = || square_ring(0.0, 0.0, 10.0);
+        let err = |holes: Vec<Vec<Point>>| Region::with_holes(outer(), holes).unwrap_err();
+        match err(vec![square_ring(8.0, 4.0, 4.0)]) {
+            Error::HoleCrossesOutline { hole: 0, x, .. } => assert!((x - 10.0).abs() < 1e-9),
+            other => panic!("{other:?}"),
+        }
+        // Touching the outline at a vertex counts as crossing.
+        assert!(matches!(
+            err(vec![vec![pt(2.0, 2.0), pt(10.0, 5.0), pt(2.0, 8.0)]]),
+            Error::HoleCrossesOutline { hole: 0, .. }
+        ));
+        assert!(matches!(
+            err(vec![square_ring(1.0, 1.0, 2.0), square_ring(2.0, 2.0, 3.0)]),
+            Error::HolesCross {
+                first: 0,
+                second: 1,
+                ..
+            }
+        ));
+        assert!(matches!(
+            err(vec![
+                square_ring(1.0, 1.0, 2.0),
+                square_ring(20.0, 1.0, 2.0)
+            ]),
+            Error::HoleOutside { hole: 1, .. }
+        ));
+        // A hole round the whole region is outside it too.
+        assert!(matches!(
+            err(vec![square_ring(-1.0, -1.0, 12.0)]),
+            Error::HoleOutside { hole: 0, .. }
+        ));
+        assert!(matches!(
+            err(vec![square_ring(1.0, 1.0, 6.0), square_ring(2.0, 2.0, 1.0)]),
+            Error::HoleInHole { hole: 1, other: 0 }
+        ));
+        let bow = vec![pt(2.0, 2.0), pt(4.0, 4.0), pt(4.0, 2.0), pt(2.0, 4.0)];
+        let e = err(vec![square_ring(6.0, 6.0, 1.0), bow]);
+        assert!(
+            matches!(&e, Error::Hole { hole: 1, source } if matches!(**source, Error::SelfIntersection { .. })),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string()
+                .starts_with("hole 1: outline crosses itself at (3.000, 3.000) mm"),
+            "{e}"
+        );
+        let nan = vec![pt(2.0, 2.0), pt(f64::NAN, 2.0), pt(2.0, 4.0)];
+        assert!(matches!(err(vec![nan]), Error::Hole { hole: 0, .. }));
     }
 
     /// A comb: the cell-local parity agrees with the row crossing count at points

@@ -71,12 +71,15 @@ pub(super) fn segment_touch(a: Point, b: Point, p: Point, q: Point) -> Option<(f
     Some((s.clamp(0.0, 1.0), t.clamp(0.0, 1.0)))
 }
 
-/// Rejects outlines whose edges cross or touch (a sweep over edges sorted by smallest x).
-pub(super) fn find_self_intersection(v: &[Point]) -> Result<(), Error> {
+/// Rejects rings whose edges cross or touch (a sweep over edges sorted by smallest x). Edge
+/// `i` runs from `v[i]` to `v[next[i]]`; edges of several rings may be given at once, and
+/// only neighbours on one ring may share their common vertex.
+pub(super) fn find_self_intersection(v: &[Point], next: &[u32]) -> Result<(), Error> {
     let n = v.len();
-    let edge = |i: usize| (v[i], v[(i + 1) % n]);
+    let nx = |i: usize| next[i] as usize;
+    let edge = |i: usize| (v[i], v[nx(i)]);
     let mut order: Vec<usize> = (0..n).collect();
-    let xmin = |i: usize| v[i].x.min(v[(i + 1) % n].x);
+    let xmin = |i: usize| v[i].x.min(v[nx(i)].x);
     order.sort_by(|&i, &j| xmin(i).total_cmp(&xmin(j)).then(i.cmp(&j)));
     for (k, &i) in order.iter().enumerate() {
         let (a, b) = edge(i);
@@ -91,15 +94,18 @@ pub(super) fn find_self_intersection(v: &[Point]) -> Result<(), Error> {
                 continue;
             }
             let (first, second) = (i.min(j), i.max(j));
-            let adjacent = second == first + 1 || (first == 0 && second == n - 1);
-            if adjacent {
+            // `before` ends where `after` starts.
+            let pair = if nx(first) == second {
+                Some((first, second))
+            } else if nx(second) == first {
+                Some((second, first))
+            } else {
+                None
+            };
+            if let Some((before, after)) = pair {
                 // Neighbours share one vertex; they may only overlap beyond it when they are
                 // collinear and fold back (a spike).
-                let (shared, x, y) = if second == first + 1 {
-                    (v[second], v[first], v[(second + 1) % n])
-                } else {
-                    (v[0], v[1], v[n - 1])
-                };
+                let (x, shared, y) = (v[before], v[after], v[nx(after)]);
                 if orient(x, shared, y) == 0.0 && (x - shared).dot(&(y - shared)) > 0.0 {
                     let near = if (x - shared).norm() < (y - shared).norm() {
                         x
@@ -127,4 +133,21 @@ pub(super) fn find_self_intersection(v: &[Point]) -> Result<(), Error> {
         }
     }
     Ok(())
+}
+
+/// Whether `p` lies inside the closed polygon `ring` (crossing number; for a point known not
+/// to lie on the ring).
+pub(super) fn inside_ring(ring: &[Point], p: Point) -> bool {
+    let n = ring.len();
+    let mut inside = false;
+    for i in 0..n {
+        let (a, b) = (ring[i], ring[(i + 1) % n]);
+        if (a.y > p.y) != (b.y > p.y) {
+            let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+            if x > p.x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
 }

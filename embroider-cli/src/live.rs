@@ -333,15 +333,16 @@ impl LiveDesign {
                     return Ok(None);
                 }
                 let look = looks[k];
-                let field = match (&f.field, kept_region) {
-                    (Some((field, _)), _) => field,
-                    (None, Some(kr)) => &kr.field,
+                let (field, info) = match (&f.field, rt.from) {
+                    (Some((field, info)), _) => (field, info),
+                    (None, Some(k)) => (&kept(&old[k]).field, &old[k].field_info),
                     (None, None) => unreachable!("a new region has a fresh field"),
                 };
                 let (prediction, layer, density) = foreground_layer(
                     &design.regions[k],
                     look,
                     field,
+                    info,
                     colors,
                     &design.transform,
                     params,
@@ -483,8 +484,9 @@ fn fresh_region(
         f.field = Some((field, field_info));
         f.background = Some(background);
     } else if rt.background {
-        let field = &kept(&old[rt.from.expect("checked")]).field;
-        f.background = Some(background_layer(r, field, params, true)?);
+        let from = &old[rt.from.expect("checked")];
+        let cut = from.field_info.singular_cut.as_ref();
+        f.background = Some(background_layer(r, &kept(from).field, cut, params, true)?);
     }
     Ok(f)
 }

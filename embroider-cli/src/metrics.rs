@@ -221,6 +221,11 @@ pub struct LayerReport {
     pub sinks: usize,
     /// Streamlines after trimming.
     pub lines: usize,
+    /// Of them, the closed laps seeded for flow circling a hole or a singular point's disc
+    /// (issue 16).
+    pub lap_lines: usize,
+    /// Dots over singular points' discs, joined with the lines (issue 16).
+    pub dots: usize,
     /// Needle points, locks included.
     pub stitches: usize,
     /// Thread laid on top, in mm (the sum of stitch lengths).
@@ -264,6 +269,8 @@ impl LayerReport {
             sources: stats.interior_sources + stats.boundary_sources,
             sinks: stats.sinks,
             lines,
+            lap_lines: stats.lap_lines,
+            dots: 0,
             stitches: 0,
             thread_length_mm: 0.0,
             direction_error_deg: Default::default(),

@@ -230,8 +230,8 @@ fn connectors_are_reported_cut_and_drawn() {
         let n = l["connectors"].as_u64().unwrap();
         assert_eq!(
             n + 1,
-            l["lines"].as_u64().unwrap(),
-            "a tree over the lines: {l}"
+            l["lines"].as_u64().unwrap() + l["dots"].as_u64().unwrap(),
+            "a tree over the lines and dots: {l}"
         );
         let share = l["connector_share"].as_f64().unwrap();
         assert!((0.0..1.0).contains(&share), "{l}");

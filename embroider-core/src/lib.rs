@@ -60,6 +60,7 @@ mod error;
 mod field;
 mod geom;
 mod grid;
+mod laps;
 mod options;
 mod region;
 #[cfg(feature = "engine")]

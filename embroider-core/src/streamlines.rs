@@ -6,6 +6,7 @@ use crate::divergence::Divergence;
 use crate::error::{Error, require_positive};
 use crate::field::{DensityField, DirectionField};
 use crate::geom::Point;
+use crate::laps::add_laps;
 use crate::region::Region;
 use crate::sampling::{sample_boundary, sample_interior};
 use crate::trace::{EndReason, SourceKind, TraceParams, trace};
@@ -116,6 +117,8 @@ pub struct EngineStats {
     pub lines_leaving: usize,
     /// Lines dropped because a sink trimmed them to nothing or they never left their source.
     pub dropped_lines: usize,
+    /// Lines seeded on a cut from a hole for flow circling it ([`SourceKind::Lap`]).
+    pub lap_lines: usize,
 }
 
 impl EngineStats {
@@ -196,6 +199,7 @@ where
     let before = lines.len();
     lines.retain(|l| l.points.len() >= 2);
     dropped += before - lines.len();
+    let laps = add_laps(region, direction, density, h, &tp, &mut lines);
 
     let stats = EngineStats {
         positive_divergence: sources.integral,
@@ -209,6 +213,7 @@ where
         assignment_distance: assignment.total_distance,
         lines_leaving: lines.iter().filter(|l| l.end == EndReason::Outline).count(),
         dropped_lines: dropped,
+        lap_lines: laps,
     };
     Ok(Streamlines {
         lines,

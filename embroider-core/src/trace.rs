@@ -3,7 +3,7 @@
 //! closing on itself.
 
 use crate::field::DirectionField;
-use crate::geom::{Point, closest_on_segment};
+use crate::geom::{Point, Vector, closest_on_segment, segment_intersection};
 use crate::region::Region;
 
 /// Where a streamline starts.
@@ -13,6 +13,9 @@ pub enum SourceKind {
     Interior,
     /// A source on the outline where the flow enters (Algorithm 2).
     Boundary,
+    /// A seed on a cut from a hole to the outline, for flow that circles the hole (closed
+    /// streamlines no source or sink makes; beyond the paper, see `laps`).
+    Lap,
 }
 
 /// Why a streamline ends.
@@ -63,6 +66,27 @@ pub fn trace<V: DirectionField + ?Sized>(
     start_on_outline: bool,
     params: &TraceParams,
 ) -> (Vec<Point>, EndReason) {
+    trace_to(region, field, start, start_on_outline, params, None)
+}
+
+/// A segment a lap ends on: the line stops where it next crosses `a -> b` moving along
+/// `normal` (a unit normal of the segment), with [`EndReason::Loop`].
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Cut {
+    pub(crate) a: Point,
+    pub(crate) b: Point,
+    pub(crate) normal: Vector,
+}
+
+/// [`trace`], also stopping on `cut` after the first few steps.
+pub(crate) fn trace_to<V: DirectionField + ?Sized>(
+    region: &Region,
+    field: &V,
+    start: Point,
+    start_on_outline: bool,
+    params: &TraceParams,
+    cut: Option<&Cut>,
+) -> (Vec<Point>, EndReason) {
     let h = params.step_mm;
     let mut pts = vec![start];
     let mut p = start;
@@ -88,8 +112,20 @@ pub fn trace<V: DirectionField + ?Sized>(
                 return (pts, EndReason::Outline);
             }
         }
+        // Back on the cut a lap started from, going the same way round.
+        if let Some(cut) = cut
+            && travelled > 4.0 * h
+            && (q - p).dot(&cut.normal) > 0.0
+            && let Some((s, _)) = segment_intersection(p, q, cut.a, cut.b)
+        {
+            let c = p + (q - p) * s;
+            if (c - p).norm() > 0.0 {
+                pts.push(c);
+            }
+            return (pts, EndReason::Loop);
+        }
         // Closed flow: the step passes by the start again after a real lap.
-        if end.is_none() && travelled > 8.0 * h {
+        if cut.is_none() && end.is_none() && travelled > 8.0 * h {
             let (_, c) = closest_on_segment(start, p, q);
             if (c - start).norm() < 0.5 * h && vm.dot(&v0) > 0.5 {
                 // Stop where the step passes the start, so the last segment still follows

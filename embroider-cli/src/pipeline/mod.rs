@@ -34,6 +34,7 @@ use crate::metrics::{Report, Timings};
 mod assemble;
 pub(crate) mod region;
 mod report;
+mod singular;
 
 use assemble::{assemble, sewing_order};
 use region::{RegionPrep, RegionWork, foreground_work, prepare_region, run_regions};

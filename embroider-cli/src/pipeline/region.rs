@@ -19,6 +19,7 @@ use crate::metrics::{
 };
 use crate::{Error, RegionError};
 
+use super::singular::{SingularCut, dot_lines, singular_cut};
 use super::{PipelineParams, Progress, ms};
 
 /// One layer of one region, before threads are chosen.
@@ -37,6 +38,9 @@ pub(crate) struct LayerWork {
 /// What re-solving a layer for new weights needs (see [`LayerWork::kept`]).
 pub(crate) struct KeptLayer {
     regularizer: Regularizer,
+    /// Lines joined with the regularised ones but not regularised: the dots over the
+    /// singular points' discs.
+    dots: Vec<Vec<Point>>,
     /// The report as traced, before the regulariser's and later figures.
     traced: LayerReport,
 }
@@ -61,6 +65,9 @@ pub(crate) struct FieldInfo {
     pub(crate) singular_points: Vec<SingularPoint>,
     /// Their search's wall time, in ms.
     pub(crate) singular_ms: f64,
+    /// The foreground's region with a disc cut round each singular point, and the discs;
+    /// `None` without any.
+    pub(crate) singular_cut: Option<SingularCut>,
 }
 
 /// One region before threads are chosen: its colours, field and background layer (the
@@ -199,17 +206,18 @@ pub(crate) fn field_and_background(
     let field =
         StrokeField::build(&r.region, &r.strokes, &params.field).map_err(RegionError::Field)?;
     let field_ms = ms(t);
-    // Reported only: no stage reads them yet (holes round them are later work).
     let t = Instant::now();
     let singular = SingularParams::DEFAULT.with_spacing_mm(params.thread_mm);
     let singular_points =
         singular_points(&field, &r.region, &singular).map_err(RegionError::Singular)?;
+    let singular_cut = singular_cut(&r.region, &singular_points, params.thread_mm);
     let info = FieldInfo {
         ms: field_ms,
         singular_points,
         singular_ms: ms(t),
+        singular_cut,
     };
-    let background = background_layer(r, &field, params, keep)?;
+    let background = background_layer(r, &field, info.singular_cut.as_ref(), params, keep)?;
     Ok((field, info, background))
 }
 
@@ -218,11 +226,15 @@ pub(crate) fn field_and_background(
 pub(crate) fn background_layer(
     r: &DesignRegion,
     field: &StrokeField,
+    cut: Option<&SingularCut>,
     params: &PipelineParams,
     keep: bool,
 ) -> Result<LayerWork, RegionError> {
     let (dir, den) = background_fields(field, params);
-    layer(&r.region, &dir, &den, None, params, "background", keep).map_err(|e| RegionError::Layer {
+    // The background's lines are the field's turned by a constant angle: the same singular
+    // points (a whirl's background is radial, a flower centre's a whirl), the same discs.
+    let area = LayerArea::new(&r.region, cut, &dir, &den, params.thread_mm);
+    layer(area, &dir, &den, None, params, "background", keep).map_err(|e| RegionError::Layer {
         layer: "background",
         source: Box::new(e),
     })
@@ -253,8 +265,16 @@ pub(crate) fn foreground_work(
     keep: bool,
 ) -> Result<RegionWork, RegionError> {
     let colors = region_colors(assignment, k);
-    let (prediction, foreground, density) =
-        foreground_layer(r, &p.look, &p.field, colors, transform, params, keep)?;
+    let (prediction, foreground, density) = foreground_layer(
+        r,
+        &p.look,
+        &p.field,
+        &p.field_info,
+        colors,
+        transform,
+        params,
+        keep,
+    )?;
     Ok(RegionWork {
         prediction,
         background: p.background,
@@ -272,10 +292,12 @@ pub(crate) fn foreground_work(
 
 /// The predicted look with threads of colours `colors`, the foreground layer (none when
 /// the region is flat) and its density.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn foreground_layer(
     r: &DesignRegion,
     look: &RegionLook,
     field: &StrokeField,
+    info: &FieldInfo,
     (bg, fg): Colors,
     transform: &PixelTransform,
     params: &PipelineParams,
@@ -293,13 +315,13 @@ pub(crate) fn foreground_layer(
     // The foreground follows a colour change, so its start is free: no entry, the walk
     // starts at one end of its longest route, sewn once (feather region-2 `sdir_off` 4.4 %
     // -> 3.6 % against starting at the background's end, docs/stitching.md).
-    let work =
-        layer(&r.region, field, &density, None, params, "foreground", keep).map_err(|e| {
-            RegionError::Layer {
-                layer: "foreground",
-                source: Box::new(e),
-            }
-        })?;
+    let area = LayerArea::new(&r.region, info.singular_cut.as_ref(), field, &density, b);
+    let work = layer(area, field, &density, None, params, "foreground", keep).map_err(|e| {
+        RegionError::Layer {
+            layer: "foreground",
+            source: Box::new(e),
+        }
+    })?;
     Ok((prediction, Some(work), keep.then_some(density)))
 }
 
@@ -315,19 +337,25 @@ pub(crate) fn resolve_region(
         background,
         foreground,
         kept: Some(kept),
+        field_info,
         ..
     } = w
     else {
         return Ok(0);
     };
     let (dir, den) = background_fields(&kept.field, params);
+    // The layers were joined in the region with its singular points' discs cut out.
+    let region = field_info
+        .singular_cut
+        .as_ref()
+        .map_or(&r.region, |c| &c.region);
     // The two layers are independent: on two threads (a third of a slider move on the
     // feather, whose three regions are fewer than the layers).
     let (bg, fg) = rayon::join(
-        || resolve_layer(&r.region, background, &dir, &den, params, "background"),
+        || resolve_layer(region, background, &dir, &den, params, "background"),
         || match (foreground.as_mut(), kept.density.as_ref()) {
             (Some(fg), Some(density)) => {
-                resolve_layer(&r.region, fg, &kept.field, density, params, "foreground")
+                resolve_layer(region, fg, &kept.field, density, params, "foreground")
             }
             _ => Ok(false),
         },
@@ -360,9 +388,10 @@ where
     kept.regularizer
         .set_weights(&Weights::from_trade_off(params.trade_off))
         .map_err(|e| wrap(e.into()))?;
-    let solved = kept.regularizer.solve();
+    let mut solved = kept.regularizer.solve();
     report.density_error = density_error(&solved.lines, kept.regularizer.density_edges());
     report.timings.regularize_ms = ms(t);
+    solved.lines.extend(kept.dots.iter().cloned());
     *work =
         finish_layer(region, &solved.lines, dir, den, None, params, name, report).map_err(wrap)?;
     work.kept = Some(kept);
@@ -410,10 +439,53 @@ pub(crate) fn stitch_report<V: DirectionField + ?Sized>(
     report.direction_error_deg = direction_error_runs(runs, dir);
 }
 
+/// Where a layer's lines go: the region the engine and the regulariser keep them in (the
+/// foreground's has discs cut round singular points), the one the joiner keeps its
+/// connectors in, and lines joined as they are (the dots over those discs).
+pub(crate) struct LayerArea<'a> {
+    pub(crate) region: &'a Region,
+    pub(crate) engine: &'a Region,
+    pub(crate) dots: Vec<Vec<Point>>,
+}
+
+impl<'a> LayerArea<'a> {
+    /// The region, with the discs of `cut` round its singular points kept free of lines
+    /// and covered by dots of the layer's thread (issue 16).
+    pub(crate) fn new<V, A>(
+        region: &'a Region,
+        cut: Option<&'a SingularCut>,
+        dir: &V,
+        den: &A,
+        b: f64,
+    ) -> LayerArea<'a>
+    where
+        V: DirectionField + ?Sized,
+        A: DensityField + ?Sized,
+    {
+        match cut {
+            Some(cut) => LayerArea {
+                region: &cut.region,
+                engine: &cut.region,
+                dots: dot_lines(&cut.discs, dir, den, b),
+            },
+            None => LayerArea::plain(region),
+        }
+    }
+
+    /// The region alone.
+    pub(crate) fn plain(region: &'a Region) -> LayerArea<'a> {
+        LayerArea {
+            region,
+            engine: region,
+            dots: Vec::new(),
+        }
+    }
+}
+
 /// Engine -> regulariser -> join -> plan for one layer; with `keep`, the factored
 /// regulariser is kept ([`LayerWork::kept`]).
 pub(crate) fn layer<V, A>(
-    region: &Region,
+    area: LayerArea<'_>,
     dir: &V,
     den: &A,
     entry: Option<Point>,
@@ -429,7 +501,8 @@ where
     let mut timings = LayerTimings::default();
     let t = Instant::now();
     let engine = EngineParams::DEFAULT.with_thread_width_mm(b);
-    let s = streamlines(region, dir, den, &engine)?;
+    let region = area.region;
+    let s = streamlines(area.engine, dir, den, &engine)?;
     timings.engine_ms = ms(t);
     let lines: Vec<Vec<Point>> = s
         .lines
@@ -446,18 +519,22 @@ where
             kept: None,
         });
     }
+    // A layer without lines goes without its dots too (nothing to join them to).
+    report.dots = area.dots.len();
 
     let t = Instant::now();
     let traced = keep.then(|| report.clone());
     let reg_params = RegularizeParams::DEFAULT
         .with_thread_width_mm(b)
         .with_weights(Weights::from_trade_off(params.trade_off));
-    let regularizer = Regularizer::new(region, &lines, dir, den, &reg_params)?;
+    let regularizer = Regularizer::new(area.engine, &lines, dir, den, &reg_params)?;
     drop(lines);
-    let solved = regularizer.solve();
+    let mut solved = regularizer.solve();
     report.density_error = density_error(&solved.lines, regularizer.density_edges());
+    solved.lines.extend(area.dots.iter().cloned());
     let kept = traced.map(|traced| KeptLayer {
         regularizer,
+        dots: area.dots,
         traced,
     });
     report.timings.regularize_ms = ms(t);

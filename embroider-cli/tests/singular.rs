@@ -174,3 +174,19 @@ fn a_whirl_is_sewn_in_laps() {
     let bg = &out.report.regions[0].layers[0];
     assert_eq!(bg.lap_lines, 0, "the background is radial: no laps");
 }
+
+/// The same input gives the same file, discs, laps and dots included.
+#[test]
+fn singular_handling_is_deterministic() {
+    let dst = |out: &PipelineOutput| {
+        let mut bytes = Vec::new();
+        embroider_stitch::Format::Dst
+            .write(&out.design, &mut bytes)
+            .unwrap();
+        bytes
+    };
+    let a = run(Flow::Radial);
+    let b = run(Flow::Radial);
+    assert_eq!(dst(&a), dst(&b));
+    assert!(a.report.regions[0].layers.iter().all(|l| l.dots <= 1));
+}

@@ -92,7 +92,7 @@ pub enum Error {
         index: usize,
         /// Its label.
         label: String,
-        /// `region outline` or `direction stroke`.
+        /// `region outline`, `hole outline` or `direction stroke`.
         role: &'static str,
         /// The shape type found.
         shape_type: String,
@@ -167,15 +167,17 @@ pub enum Error {
         /// Index of the first shape with the label.
         first: usize,
     },
-    /// A `direction-<N>` stroke whose region `N` does not exist.
+    /// A `direction-<N>` stroke or a `hole-<N>` polygon whose region `N` does not exist.
     #[error(
-        "{source_name}: shape {index} ({}): stroke for region {region}, but no polygon is labelled region-{region}",
+        "{source_name}: shape {index} ({}): {what} for region {region}, but no polygon is labelled region-{region}",
         shorten(.label)
     )]
     MissingRegion {
         /// The file.
         source_name: String,
-        /// Index of the stroke's shape.
+        /// `stroke` or `hole`.
+        what: &'static str,
+        /// Index of the stroke's or hole's shape.
         index: usize,
         /// Its label.
         label: String,
@@ -221,6 +223,21 @@ pub enum Error {
         label: String,
         /// What the core found wrong with the outline.
         outline: embroider_core::Error,
+    },
+    /// A `hole-<N>` polygon that is a simple polygon on its own (else [`Error::Outline`]
+    /// names it) but does not fit its region.
+    #[error("{source_name}: shape {index} ({}): {}", shorten(.label), .problem.describe(.label, *.region))]
+    HoleFit {
+        /// The file.
+        source_name: String,
+        /// Index of the hole's shape.
+        index: usize,
+        /// Its label (`hole-N`).
+        label: String,
+        /// Its region's number `N`.
+        region: u32,
+        /// What is wrong.
+        problem: HoleProblem,
     },
     /// `imageData` is not valid base64.
     #[error("{source_name}: imageData is not valid base64: {source}")]
@@ -298,6 +315,55 @@ pub enum Error {
     /// An invalid parameter ([`crate::DesignOptions`], a thread width, a clamp, ...).
     #[error("{0}")]
     Parameter(#[from] embroider_core::Error),
+}
+
+/// How a hole does not fit its region ([`Error::HoleFit`]); points in design mm, other
+/// holes by their shape index (they carry the same label).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum HoleProblem {
+    /// The hole crosses or touches the region's outline at `(x, y)`.
+    CrossesOutline {
+        /// x of a point they share.
+        x: f64,
+        /// y of a point they share.
+        y: f64,
+    },
+    /// The hole crosses or touches the hole of shape `other` at `(x, y)`.
+    CrossesHole {
+        /// The other hole's shape index.
+        other: usize,
+        /// x of a point they share.
+        x: f64,
+        /// y of a point they share.
+        y: f64,
+    },
+    /// The hole lies outside the region's outline.
+    Outside,
+    /// The hole lies inside the hole of shape `other`.
+    InsideHole {
+        /// The other hole's shape index.
+        other: usize,
+    },
+}
+
+impl HoleProblem {
+    /// The problem in words, for a hole labelled `label` of region `region`.
+    fn describe(&self, label: &str, region: u32) -> String {
+        let label = shorten(label);
+        match *self {
+            HoleProblem::CrossesOutline { x, y } => {
+                format!("hole crosses the outline of region-{region} at ({x:.3}, {y:.3}) mm")
+            }
+            HoleProblem::CrossesHole { other, x, y } => {
+                format!("hole crosses shape {other} ({label}) at ({x:.3}, {y:.3}) mm")
+            }
+            HoleProblem::Outside => format!("hole lies outside region-{region}"),
+            HoleProblem::InsideHole { other } => {
+                format!("hole lies inside shape {other} ({label})")
+            }
+        }
+    }
 }
 
 fn at(position: &Option<(usize, usize)>) -> String {

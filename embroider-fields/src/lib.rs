@@ -48,7 +48,7 @@ pub use analytic::{AnalyticDensity, AnalyticDirection, AnalyticFlow, RAMP_MIN_DE
 /// The layer below: geometry, fields and the engine, re-exported so callers name the same
 /// version.
 pub use embroider_core;
-pub use error::Error;
+pub use error::{Error, HoleProblem};
 pub use labelme::{
     DesignOptions, DesignRegion, DocumentBuilder, DropReason, DroppedStroke, IgnoredShape,
     ImageSource, LABELME_VERSION, LabelmeDesign, LabelmeDocument, MAX_COORDINATE_PX,

@@ -152,17 +152,18 @@ impl LabelmeDesign {
         self.regions
             .iter()
             .filter_map(|r| {
-                let px: Vec<Point> = r
-                    .region
-                    .vertices()
-                    .iter()
-                    .map(|&p| self.transform.to_px(p))
-                    .collect();
-                let total = polygon_area(&px);
+                // Holes lie inside the outline and apart, so their areas subtract, clipped
+                // or not.
+                let (mut total, mut inside) = (0.0, 0.0);
+                for (k, ring) in r.region.rings().enumerate() {
+                    let px: Vec<Point> = ring.iter().map(|&p| self.transform.to_px(p)).collect();
+                    let sign = if k == 0 { 1.0 } else { -1.0 };
+                    total += sign * polygon_area(&px);
+                    inside += sign * polygon_area(&clip_to_rect(px, w, h));
+                }
                 if total <= 0.0 {
                     return None;
                 }
-                let inside = polygon_area(&clip_to_rect(px, w, h));
                 let outside = (total - inside).max(0.0);
                 let share = outside / total;
                 (share >= MIN_OUTSIDE_SHARE).then(|| OutsideImage {
@@ -349,5 +350,24 @@ mod tests {
         let area = a.common_length(&b) * grid.dy;
         assert!((area - 25.0).abs() < 1e-9, "{area}");
         assert!((a.common_length(&a) * grid.dy - 100.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn spans_leave_out_holes() {
+        let grid = Rows {
+            y0: 0.0,
+            dy: 0.25,
+            rows: 160,
+        };
+        let ring = Region::with_holes(square(0.0, 0.0, 40.0), vec![square(10.0, 10.0, 20.0)]);
+        let ring = RegionSpans::of(&ring.unwrap(), &grid);
+        let area = |r: &RegionSpans, s: &RegionSpans| r.common_length(s) * grid.dy;
+        assert!((area(&ring, &ring) - 1200.0).abs() < 1e-9);
+        // A region inside the hole shares nothing with the ring; one over the hole's edge
+        // shares only the part outside the hole.
+        let island = RegionSpans::of(&Region::new(square(12.0, 12.0, 16.0)).unwrap(), &grid);
+        assert_eq!(area(&ring, &island), 0.0);
+        let across = RegionSpans::of(&Region::new(square(20.0, 0.0, 20.0)).unwrap(), &grid);
+        assert!((area(&ring, &across) - 300.0).abs() < 1e-9);
     }
 }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use embroider_core::pt;
 use embroider_fields::{
-    DesignOptions, DropReason, Error, ImageSource, LabelmeDocument, Shape, ShapeRole,
+    DesignOptions, DropReason, Error, HoleProblem, ImageSource, LabelmeDocument, Shape, ShapeRole,
 };
 
 fn fixture(name: &str) -> PathBuf {
@@ -129,7 +129,7 @@ fn two_region_fixture() {
     );
     assert_eq!(
         design.ignored[0].to_string(),
-        "shape 4 (eye): ignored: the label is neither region-<N> nor direction-<N>"
+        "shape 4 (eye): ignored: the label is none of region-<N>, hole-<N>, direction-<N>"
     );
 
     // The image resolves against the JSON file's folder.
@@ -914,4 +914,238 @@ fn builder_and_design_round_trip() {
     assert_eq!(redesign.image, design.image);
     assert_eq!(redesign.image_size_px, Some((400, 300)));
     assert_eq!(again.image_path, "demo.png");
+}
+
+/// A `hole-N` polygon with the given points.
+fn hole(n: &str, points: &str) -> String {
+    shape(&format!("hole-{n}"), "polygon", points)
+}
+
+/// The square 30..70 px: a hole in the middle of `SQUARE`.
+const MIDDLE: &str = "[[30, 30], [70, 30], [70, 70], [30, 70]]";
+
+#[test]
+fn holes_cut_their_region() {
+    let d = design_of(&[region("1"), hole("1", MIDDLE), stroke("1")]);
+    let r = &d.region(1).unwrap().region;
+    assert_eq!(r.hole_count(), 1);
+    assert!(close(r.area(), 10000.0 - 1600.0), "{}", r.area());
+    assert!(!r.contains(pt(50.0, 50.0)) && r.contains(pt(10.0, 50.0)));
+    // The stroke crosses the hole: kept whole (the field is interpolated over the region).
+    assert_eq!(d.region(1).unwrap().strokes.len(), 1);
+    // Two holes of one region, in file order, and the other region untouched.
+    let left = "[[10, 10], [40, 10], [40, 40], [10, 40]]";
+    let right = "[[60, 60], [90, 60], [90, 90], [60, 90]]";
+    let d = design_of(&[
+        hole("1", left),
+        region("1"),
+        stroke("1"),
+        region("2"),
+        stroke("2"),
+        hole("1", right),
+    ]);
+    let r = &d.region(1).unwrap().region;
+    assert_eq!(r.hole_count(), 2);
+    let first: Vec<_> = r.holes().map(|h| h[0].x.min(h[1].x)).collect();
+    assert!(first[0] < 40.0 && first[1] >= 60.0, "{first:?}");
+    assert_eq!(d.region(2).unwrap().region.hole_count(), 0);
+}
+
+#[test]
+fn strokes_inside_a_hole_are_dropped() {
+    let d = design_of(&[
+        region("1"),
+        hole("1", MIDDLE),
+        shape("direction-1", "line", "[[40, 50], [60, 50]]"),
+        stroke("1"),
+    ]);
+    assert_eq!(d.region(1).unwrap().strokes.len(), 1);
+    assert_eq!(d.dropped_strokes.len(), 1);
+    assert_eq!(d.dropped_strokes[0].index, 2);
+    assert_eq!(d.dropped_strokes[0].reason, DropReason::OutsideRegion);
+    // A stroke from the hole into the material reaches into the region.
+    let d = design_of(&[
+        region("1"),
+        hole("1", MIDDLE),
+        shape("direction-1", "line", "[[50, 50], [90, 50]]"),
+    ]);
+    assert_eq!(d.region(1).unwrap().strokes.len(), 1);
+    // Only strokes inside the hole: the region has no usable stroke.
+    assert_eq!(
+        design_error(&[
+            region("1"),
+            hole("1", MIDDLE),
+            shape("direction-1", "line", "[[40, 50], [60, 50]]"),
+        ]),
+        "t.json: shape 0 (region-1): region has no usable direction stroke (0 of zero length, 1 outside the region); draw a line labelled direction-1 inside it"
+    );
+}
+
+#[test]
+fn hole_errors_name_the_shapes() {
+    assert_eq!(
+        design_error(&[
+            region("1"),
+            stroke("1"),
+            hole("1", "[[80, 40], [120, 40], [120, 60], [80, 60]]"),
+        ]),
+        "t.json: shape 2 (hole-1): hole crosses the outline of region-1 at (100.000, 60.000) mm"
+    );
+    assert_eq!(
+        design_error(&[
+            region("1"),
+            stroke("1"),
+            hole("1", "[[150, 40], [170, 40], [170, 60]]"),
+        ]),
+        "t.json: shape 2 (hole-1): hole lies outside region-1"
+    );
+    let e = design_error(&[
+        region("1"),
+        hole("1", MIDDLE),
+        stroke("1"),
+        hole("1", "[[60, 40], [80, 40], [80, 60], [60, 60]]"),
+    ]);
+    assert!(
+        e.starts_with("t.json: shape 1 (hole-1): hole crosses shape 3 (hole-1) at (")
+            && e.ends_with(") mm"),
+        "{e}"
+    );
+    assert_eq!(
+        design_error(&[
+            region("1"),
+            hole("1", "[[20, 20], [80, 20], [80, 80], [20, 80]]"),
+            hole("1", "[[40, 40], [60, 40], [60, 60], [40, 60]]"),
+            stroke("1"),
+        ]),
+        "t.json: shape 2 (hole-1): hole lies inside shape 1 (hole-1)"
+    );
+    assert_eq!(
+        design_error(&[
+            region("1"),
+            stroke("1"),
+            hole("1", "[[30, 30], [70, 70], [70, 30], [30, 70]]"),
+        ]),
+        "t.json: shape 2 (hole-1): outline crosses itself at (50.000, 50.000) mm (edges 0 and 2)"
+    );
+    assert_eq!(
+        design_error(&[region("1"), stroke("1"), hole("2", MIDDLE)]),
+        "t.json: shape 2 (hole-2): hole for region 2, but no polygon is labelled region-2"
+    );
+    // The first orphan in file order, hole or stroke.
+    assert_eq!(
+        design_error(&[region("1"), stroke("3"), hole("2", MIDDLE)]),
+        "t.json: shape 1 (direction-3): stroke for region 3, but no polygon is labelled region-3"
+    );
+    assert_eq!(
+        design_error(&[region("1"), stroke("1"), shape("hole-1", "line", LINE)]),
+        r#"t.json: shape 2 (hole-1): a hole outline must be drawn as a polygon, not as shape_type "line""#
+    );
+    assert_eq!(
+        design_error(&[
+            region("1"),
+            stroke("1"),
+            shape("hole-1", "polygon", "[[30, 30], [60, 30]]")
+        ]),
+        "t.json: shape 2 (hole-1): polygon has 2 points; a polygon needs at least 3"
+    );
+    assert_eq!(
+        design_error(&[region("1"), stroke("1"), hole("01", MIDDLE)]),
+        "t.json: shape 2 (hole-01): label number 01 has a leading zero; write hole-1"
+    );
+    // Typed: the problem can be matched.
+    let e = parse(&[
+        region("1"),
+        stroke("1"),
+        hole("1", "[[150, 40], [170, 40], [170, 60]]"),
+    ])
+    .unwrap()
+    .to_design(&DesignOptions::default())
+    .unwrap_err();
+    assert!(matches!(
+        e,
+        Error::HoleFit {
+            index: 2,
+            region: 1,
+            problem: HoleProblem::Outside,
+            ..
+        }
+    ));
+}
+
+#[test]
+fn holes_round_trip_through_the_document() {
+    let doc = LabelmeDocument::builder()
+        .image_size(100, 100)
+        .region(
+            1,
+            [
+                pt(0.0, 0.0),
+                pt(100.0, 0.0),
+                pt(100.0, 100.0),
+                pt(0.0, 100.0),
+            ],
+        )
+        .hole(1, [pt(10.0, 10.0), pt(40.0, 10.0), pt(25.0, 40.0)])
+        .hole(
+            1,
+            [
+                pt(60.0, 60.0),
+                pt(90.0, 60.0),
+                pt(90.0, 90.0),
+                pt(60.0, 90.0),
+            ],
+        )
+        .line(1, pt(5.0, 50.0), pt(95.0, 50.0))
+        .build();
+    assert_eq!(doc.shapes[1].label, "hole-1");
+    let opts = DesignOptions::default();
+    let design = doc.to_design(&opts).unwrap();
+    let again = design.to_document();
+    let labels: Vec<&str> = again.shapes.iter().map(|s| s.label.as_str()).collect();
+    assert_eq!(labels, ["region-1", "hole-1", "hole-1", "direction-1"]);
+    let redesign = again.to_design(&opts).unwrap();
+    let (a, b) = (&design.regions[0].region, &redesign.regions[0].region);
+    assert_eq!(a.rings().len(), b.rings().len());
+    for (p, q) in a.rings().zip(b.rings()) {
+        assert_eq!(p.len(), q.len());
+        assert!(p.iter().zip(q).all(|(p, q)| (p - q).norm() < 1e-9));
+    }
+}
+
+#[test]
+fn a_region_in_a_hole_does_not_overlap_it() {
+    let island = shape(
+        "region-2",
+        "polygon",
+        "[[35, 35], [65, 35], [65, 65], [35, 65]]",
+    );
+    let line2 = shape("direction-2", "line", "[[40, 50], [60, 50]]");
+    let d = design_of(&[region("1"), hole("1", MIDDLE), stroke("1"), island, line2]);
+    assert!(d.overlaps().is_empty(), "{:?}", d.overlaps());
+    // Without the hole the island is covered all over.
+    let island = shape(
+        "region-2",
+        "polygon",
+        "[[35, 35], [65, 35], [65, 65], [35, 65]]",
+    );
+    let line2 = shape("direction-2", "line", "[[40, 50], [60, 50]]");
+    let d = design_of(&[region("1"), stroke("1"), island, line2]);
+    assert_eq!(d.overlaps().len(), 1);
+}
+
+#[test]
+fn holes_do_not_count_outside_the_image() {
+    // The square with a hole of 40 x 40 px, on an image 70 px wide: outside are 30 x 100
+    // px minus the hole's 0, of 10000 - 1600.
+    let d = design_of(&[region("1"), hole("1", MIDDLE), stroke("1")]);
+    let out = d.outside_image(70, 100);
+    assert_eq!(out.len(), 1);
+    assert!(
+        (out[0].share - 3000.0 / 8400.0).abs() < 1e-9,
+        "{}",
+        out[0].share
+    );
+    // Cut through the hole: 50 x 100 px outside minus the hole's right half.
+    let out = d.outside_image(50, 100);
+    assert!((out[0].share - (5000.0 - 800.0) / 8400.0).abs() < 1e-9);
 }

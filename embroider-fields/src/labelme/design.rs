@@ -14,13 +14,15 @@ use super::validate::{
     DesignOptions, PixelTransform, check_outline_shape, check_stroke_shape, dedup_outline,
     reaches_into,
 };
-use crate::error::Error;
+use crate::error::{Error, HoleProblem};
 use crate::strokes::Stroke;
 
 /// The document's shapes sorted by role ([`LabelmeDocument::classify`]).
 struct Classified {
     /// Region number -> shape index.
     regions: BTreeMap<u32, usize>,
+    /// Region number -> shape indices of its holes, in file order.
+    holes: BTreeMap<u32, Vec<usize>>,
     /// (shape index, region number) of each direction stroke, in file order.
     strokes: Vec<(usize, u32)>,
     /// Shapes that are neither.
@@ -47,7 +49,7 @@ impl LabelmeDocument {
         let src = self.source_name();
         let shapes = self.classify()?;
         let transform = self.transform(&shapes.regions, options)?;
-        let mut regions = self.regions_mm(&shapes.regions, &transform)?;
+        let mut regions = self.regions_mm(&shapes, &transform)?;
         let dropped_strokes = self.attach_strokes(&shapes.strokes, &transform, &mut regions)?;
         Ok(LabelmeDesign {
             source_name: src.to_owned(),
@@ -64,14 +66,15 @@ impl LabelmeDocument {
     }
 
     /// Every shape's role, checked: region outlines by number (sorted, for a
-    /// deterministic order), strokes with their region number, and the shapes ignored.
-    /// Errors for malformed labels and shapes, duplicate regions, no region at all and
-    /// strokes for a region that does not exist.
+    /// deterministic order), holes and strokes with their region number, and the shapes
+    /// ignored. Errors for malformed labels and shapes, duplicate regions, no region at all
+    /// and holes or strokes for a region that does not exist.
     fn classify(&self) -> Result<Classified, Error> {
         let src = self.source_name();
         // Region number -> shape index, sorted by number for a deterministic region order.
         let mut region_shapes: BTreeMap<u32, usize> = BTreeMap::new();
         let mut stroke_shapes: Vec<(usize, u32)> = Vec::new();
+        let mut hole_shapes: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
         let mut ignored = Vec::new();
         for (index, shape) in self.shapes.iter().enumerate() {
             let role = ShapeRole::parse(&shape.label).map_err(|reason| Error::MalformedLabel {
@@ -87,7 +90,7 @@ impl LabelmeDocument {
                     shape_type: shape.shape_type.clone(),
                 }),
                 ShapeRole::Region(n) => {
-                    check_outline_shape(src, index, shape)?;
+                    check_outline_shape(src, index, shape, "region outline")?;
                     if let Some(&first) = region_shapes.get(&n) {
                         return Err(Error::DuplicateRegion {
                             source_name: src.to_owned(),
@@ -97,6 +100,10 @@ impl LabelmeDocument {
                         });
                     }
                     region_shapes.insert(n, index);
+                }
+                ShapeRole::Hole(n) => {
+                    check_outline_shape(src, index, shape, "hole outline")?;
+                    hole_shapes.entry(n).or_default().push(index);
                 }
                 ShapeRole::Direction(n) => {
                     check_stroke_shape(src, index, shape)?;
@@ -110,12 +117,19 @@ impl LabelmeDocument {
                 ignored: ignored.len(),
             });
         }
-        if let Some(&(index, region)) = stroke_shapes
+        // The first orphan in file order, hole or stroke.
+        let orphan_holes = hole_shapes
             .iter()
-            .find(|(_, n)| !region_shapes.contains_key(n))
-        {
+            .filter(|(n, _)| !region_shapes.contains_key(n))
+            .map(|(&n, shapes)| (shapes[0], n, "hole"));
+        let orphan_strokes = stroke_shapes
+            .iter()
+            .filter(|(_, n)| !region_shapes.contains_key(n))
+            .map(|&(index, n)| (index, n, "stroke"));
+        if let Some((index, region, what)) = orphan_holes.chain(orphan_strokes).min() {
             return Err(Error::MissingRegion {
                 source_name: src.to_owned(),
+                what,
                 index,
                 label: self.shapes[index].label.clone(),
                 region,
@@ -124,32 +138,25 @@ impl LabelmeDocument {
 
         Ok(Classified {
             regions: region_shapes,
+            holes: hole_shapes,
             strokes: stroke_shapes,
             ignored,
         })
     }
 
-    /// The region outlines in millimetres, in region-number order.
+    /// The regions in millimetres, with their holes, in region-number order.
     fn regions_mm(
         &self,
-        region_shapes: &BTreeMap<u32, usize>,
+        shapes: &Classified,
         transform: &PixelTransform,
     ) -> Result<Vec<DesignRegion>, Error> {
-        let src = self.source_name();
-        let mut regions = Vec::with_capacity(region_shapes.len());
-        for (&number, &index) in region_shapes {
-            let shape = &self.shapes[index];
-            let px = dedup_outline(shape.pixel_points().collect());
-            let mm = px.into_iter().map(|p| transform.to_mm(p)).collect();
-            let region = Region::new(mm).map_err(|outline| Error::Outline {
-                source_name: src.to_owned(),
-                index,
-                label: shape.label.clone(),
-                outline,
-            })?;
+        let mut regions = Vec::with_capacity(shapes.regions.len());
+        for (&number, &index) in &shapes.regions {
+            let hole_shapes = shapes.holes.get(&number).map_or(&[][..], Vec::as_slice);
+            let region = self.region_mm(number, index, hole_shapes, transform)?;
             regions.push(DesignRegion {
                 number,
-                label: shape.label.clone(),
+                label: self.shapes[index].label.clone(),
                 shape_index: index,
                 region,
                 strokes: Vec::new(),
@@ -157,6 +164,68 @@ impl LabelmeDocument {
         }
 
         Ok(regions)
+    }
+
+    /// Region `number` in millimetres: the outline of shape `index` minus the holes of shapes
+    /// `hole_shapes` (in that order). The core names a hole by its position in that list;
+    /// the errors here name its shape.
+    fn region_mm(
+        &self,
+        number: u32,
+        index: usize,
+        hole_shapes: &[usize],
+        transform: &PixelTransform,
+    ) -> Result<Region, Error> {
+        let src = self.source_name();
+        let ring_mm = |k: usize| -> Vec<Point> {
+            dedup_outline(self.shapes[k].pixel_points().collect())
+                .into_iter()
+                .map(|p| transform.to_mm(p))
+                .collect()
+        };
+        let holes = hole_shapes.iter().map(|&k| ring_mm(k)).collect();
+        let shape_of = |hole: usize| hole_shapes[hole];
+        let outline_error = |index: usize, label: String, outline| Error::Outline {
+            source_name: src.to_owned(),
+            index,
+            label,
+            outline,
+        };
+        Region::with_holes(ring_mm(index), holes).map_err(|cause| {
+            use embroider_core::Error as Core;
+            let (hole, problem) = match cause {
+                Core::HoleCrossesOutline { hole, x, y } => {
+                    (hole, HoleProblem::CrossesOutline { x, y })
+                }
+                Core::HolesCross {
+                    first,
+                    second,
+                    x,
+                    y,
+                } => {
+                    let other = shape_of(second);
+                    (first, HoleProblem::CrossesHole { other, x, y })
+                }
+                Core::HoleOutside { hole, .. } => (hole, HoleProblem::Outside),
+                Core::HoleInHole { hole, other } => {
+                    let other = shape_of(other);
+                    (hole, HoleProblem::InsideHole { other })
+                }
+                Core::Hole { hole, source } => {
+                    let k = shape_of(hole);
+                    return outline_error(k, self.shapes[k].label.clone(), *source);
+                }
+                outline => return outline_error(index, self.shapes[index].label.clone(), outline),
+            };
+            let k = shape_of(hole);
+            Error::HoleFit {
+                source_name: src.to_owned(),
+                index: k,
+                label: self.shapes[k].label.clone(),
+                region: number,
+                problem,
+            }
+        })
     }
 
     /// Each stroke's segments attached to their region in millimetres; zero-length ones and
@@ -233,7 +302,7 @@ impl fmt::Display for IgnoredShape {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "shape {} ({}): ignored: the label is neither region-<N> nor direction-<N>",
+            "shape {} ({}): ignored: the label is none of region-<N>, hole-<N>, direction-<N>",
             self.index,
             crate::error::shorten(&self.label)
         )
@@ -356,8 +425,9 @@ impl LabelmeDesign {
     }
 
     /// The design as a Labelme document in pixels: one `polygon` per region (its validated
-    /// vertices, so possibly in reverse order and without repeated points) and one `line`
-    /// per stroke, labelled `direction-N`. Ignored shapes are not part of a design and are
+    /// vertices, so possibly in reverse order and without repeated points), one `polygon`
+    /// labelled `hole-N` per hole of region `N`, in order, and one `line` per stroke,
+    /// labelled `direction-N`. Ignored shapes are not part of a design and are
     /// not written. An embedded image is written back as `imageData`. Reading the result
     /// with the same [`DesignOptions`] gives the same design, up to rounding.
     pub fn to_document(&self) -> LabelmeDocument {
@@ -368,6 +438,9 @@ impl LabelmeDesign {
                 r.label.clone(),
                 r.region.vertices().iter().map(|&p| t.to_px(p)),
             ));
+            for hole in r.region.holes() {
+                b = b.hole(r.number, hole.iter().map(|&p| t.to_px(p)));
+            }
             for s in &r.strokes {
                 b = b.line(r.number, t.to_px(s.start), t.to_px(s.end));
             }

@@ -525,6 +525,15 @@ impl DocumentBuilder {
         self
     }
 
+    /// Adds a hole of region `n`: a `polygon` labelled `hole-n` (one per call; a region may
+    /// have several).
+    pub fn hole(mut self, n: u32, points: impl IntoIterator<Item = Point>) -> DocumentBuilder {
+        self.doc
+            .shapes
+            .push(Shape::polygon(format!("hole-{n}"), points));
+        self
+    }
+
     /// Adds a stroke of region `n`: a `line` labelled `direction-n`.
     pub fn line(mut self, n: u32, start: Point, end: Point) -> DocumentBuilder {
         self.doc

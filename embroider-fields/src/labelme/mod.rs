@@ -9,13 +9,16 @@
 //! # Labels
 //! Matching is exact and case-sensitive, with no trimming:
 //! - `region-<N>` on a `polygon` is the outline of region `N`;
+//! - `hole-<N>` on a `polygon` cuts a hole in region `N` (any number per region, in file
+//!   order): it must lie inside the outline without touching it, and holes of one region
+//!   must not touch or nest (no island in a hole: draw it as a region of its own);
 //! - `direction-<N>` on a `line` (2 points) or `linestrip` (2 or more points, read as
 //!   consecutive segments) is a direction stroke of region `N`.
 //!
 //! `<N>` is a decimal number of ASCII digits without sign that fits in a `u32`. A leading
 //! zero (`region-01`) is an error rather than an alias of `region-1`, so no two spellings
 //! name one region. Anything else after the dash (`region-1x`, `region-`, `Region-1`,
-//! `region-1 `) is not a region label: such shapes are ignored and listed in
+//! `region-1 `) is not a region (hole, direction) label: such shapes are ignored and listed in
 //! [`LabelmeDesign::ignored`], as are all shapes with other labels. So `direction-1` belongs
 //! to region 1 only, never to region 10 (the authors' prototype matched by prefix).
 //!

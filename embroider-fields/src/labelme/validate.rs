@@ -59,10 +59,16 @@ pub(super) fn check_points(src: &str, index: usize, shape: &Shape) -> Result<(),
     }
 }
 
-/// A region outline must be a polygon of at least 3 finite points.
-pub(super) fn check_outline_shape(src: &str, index: usize, shape: &Shape) -> Result<(), Error> {
+/// A region outline or a hole (`role`: `region outline`, `hole outline`) must be a polygon
+/// of at least 3 finite points.
+pub(super) fn check_outline_shape(
+    src: &str,
+    index: usize,
+    shape: &Shape,
+    role: &'static str,
+) -> Result<(), Error> {
     if shape.shape_type != "polygon" {
-        return Err(wrong_type(src, index, shape, "region outline", "a polygon"));
+        return Err(wrong_type(src, index, shape, role, "a polygon"));
     }
     check_points(src, index, shape)?;
     if shape.points.len() < 3 {
@@ -107,7 +113,9 @@ pub(super) fn dedup_outline(mut points: Vec<Point>) -> Vec<Point> {
     points
 }
 
-/// Whether some point of the stroke lies in the closed region.
+/// Whether some point of the stroke lies in the closed region. A stroke entirely inside a
+/// hole has neither end in the region (containment is even-odd over all rings) and meets no
+/// ring, so it does not.
 pub(super) fn reaches_into(region: &Region, stroke: &Stroke) -> bool {
     region.contains(stroke.start)
         || region.contains(stroke.end)

@@ -332,8 +332,9 @@ fn summary(
             })
             .collect();
         outln!(
-            "  {}: predicted dE00 {:.1} (p90 {:.1}); {} under {}{}",
+            "  {}{}: predicted dE00 {:.1} (p90 {:.1}); {} under {}{}",
             g.label,
+            holes_note(g.holes),
             g.predicted_delta_e,
             g.predicted_delta_e_p90,
             thread(g.background_thread),
@@ -540,6 +541,7 @@ fn inspect_labelme(a: &InspectArgs) -> anyhow::Result<()> {
                 "number": r.number,
                 "label": r.label,
                 "vertices": r.region.vertices().len(),
+                "holes": r.region.hole_count(),
                 "area_mm2": r.region.area(),
                 "strokes": r.strokes.len(),
             })
@@ -568,8 +570,9 @@ fn inspect_labelme(a: &InspectArgs) -> anyhow::Result<()> {
         )?;
         for r in &design.regions {
             outln!(
-                "  {}: {} vertices, {:.0} mm^2, {} strokes",
+                "  {}{}: {} vertices, {:.0} mm^2, {} strokes",
                 r.label,
+                holes_note(r.region.hole_count()),
                 r.region.vertices().len(),
                 r.region.area(),
                 r.strokes.len()
@@ -659,4 +662,14 @@ fn open_browser(url: &str) -> std::io::Result<()> {
         .stderr(std::process::Stdio::null())
         .spawn()
         .map(drop)
+}
+
+/// ` (1 hole)`, ` (3 holes)` after a region's label; nothing without holes, so designs
+/// without them print as before.
+fn holes_note(holes: usize) -> String {
+    match holes {
+        0 => String::new(),
+        1 => " (1 hole)".to_owned(),
+        n => format!(" ({n} holes)"),
+    }
 }

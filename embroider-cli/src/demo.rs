@@ -1,8 +1,8 @@
 //! The built-in demo design (`embroider demo`), also the input of tests and benches.
 
-use embroider_core::{Point, pt};
+use embroider_core::{Point, Region, pt};
 use embroider_fields::LabelmeDocument;
-use image::{ImageEncoder as _, RgbImage};
+use image::{ImageEncoder as _, Rgb, RgbImage};
 
 use crate::Error;
 
@@ -18,10 +18,6 @@ pub fn demo_document() -> Result<LabelmeDocument, Error> {
     let disc_r = 50.0;
     let img = RgbImage::from_fn(w, h, |x, y| {
         let p = pt(f64::from(x) + 0.5, f64::from(y) + 0.5);
-        let lerp = |a: [f64; 3], b: [f64; 3], t: f64| {
-            let t = t.clamp(0.0, 1.0);
-            image::Rgb([0, 1, 2].map(|k| (a[k] + (b[k] - a[k]) * t).round() as u8))
-        };
         let (dx, dy) = ((p.x - leaf_c.x) / leaf_a, (p.y - leaf_c.y) / leaf_b);
         if dx * dx + dy * dy <= 1.0 {
             return lerp([20.0, 90.0, 40.0], [190.0, 230.0, 150.0], (dx + 1.0) / 2.0);
@@ -32,17 +28,8 @@ pub fn demo_document() -> Result<LabelmeDocument, Error> {
         }
         image::Rgb([255, 255, 255])
     });
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(img.as_raw(), w, h, image::ExtendedColorType::Rgb8)
-        .map_err(Error::Png)?;
-    let n = 48;
-    let ring = |c: Point, a: f64, b: f64| {
-        (0..n).map(move |k| {
-            let th = std::f64::consts::TAU * k as f64 / n as f64;
-            pt(c.x + a * th.cos(), c.y + b * th.sin())
-        })
-    };
+    let png = encode_png(&img)?;
+    let ring = |c: Point, a: f64, b: f64| ellipse(c, a, b, 48);
     Ok(LabelmeDocument::builder()
         .image_path("demo.png")
         .image_data(&png)
@@ -56,4 +43,105 @@ pub fn demo_document() -> Result<LabelmeDocument, Error> {
         .line(2, pt(145.0, 80.0), pt(145.0, 78.0))
         .build()
         .with_source_name("demo.json"))
+}
+
+/// What fills the middle of [`ring_document_with`]'s ring.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum RingMiddle {
+    /// A hole (`hole-1`), pure white in the image.
+    WhiteHole,
+    /// A hole, black in the image: the threads must not see the hole's pixels, whatever
+    /// their colour.
+    BlackHole,
+    /// No hole: a plain disc, the gradient running through the middle too.
+    Disc,
+}
+
+/// [`ring_document_with`] with a white hole: the ring design of tests and benches.
+pub fn ring_document(round: bool) -> Result<LabelmeDocument, Error> {
+    ring_document_with(round, RingMiddle::WhiteHole)
+}
+
+/// A one-region design with a hole: an annulus (outer radius 45 px, hole radius 18 px, a 48-
+/// and a 32-gon) centred in a 120 x 120 px image shaded from dark blue on the left to light
+/// sky blue on the right, with `middle` in the hole (a pixel is the hole's when its centre
+/// lies in the hole's polygon, as the colour mask decides) and white around. Strokes run
+/// straight across the ring (left to right, above, below and both sides of the hole) or,
+/// with `round`, round it (four tangents, as the demo's disc). Embedded as `imageData` with
+/// `imagePath` `ring.png`, source name `ring.json`.
+pub fn ring_document_with(round: bool, middle: RingMiddle) -> Result<LabelmeDocument, Error> {
+    let (w, h) = (120u32, 120u32);
+    let c = pt(60.0, 60.0);
+    let (outer_r, hole_r) = (45.0, 18.0);
+    let outline: Vec<Point> = ellipse(c, outer_r, outer_r, 48).collect();
+    let hole: Vec<Point> = ellipse(c, hole_r, hole_r, 32).collect();
+    // Containment as the colour mask decides it (even-odd, pixel centres).
+    let (in_outline, in_hole) = (Region::new(outline.clone())?, Region::new(hole.clone())?);
+    let img = RgbImage::from_fn(w, h, |x, y| {
+        let p = pt(f64::from(x) + 0.5, f64::from(y) + 0.5);
+        let hole_colour = match middle {
+            RingMiddle::WhiteHole => Some(Rgb([255, 255, 255])),
+            RingMiddle::BlackHole => Some(Rgb([0, 0, 0])),
+            RingMiddle::Disc => None,
+        };
+        match hole_colour {
+            Some(colour) if in_hole.contains(p) => colour,
+            _ if in_outline.contains(p) => lerp(
+                [25.0, 45.0, 120.0],
+                [150.0, 200.0, 235.0],
+                (p.x - (c.x - outer_r)) / (2.0 * outer_r),
+            ),
+            _ => Rgb([255, 255, 255]),
+        }
+    });
+    let png = encode_png(&img)?;
+    let mut b = LabelmeDocument::builder()
+        .image_path("ring.png")
+        .image_data(&png)
+        .image_size(w, h)
+        .region(1, outline);
+    if middle != RingMiddle::Disc {
+        b = b.hole(1, hole);
+    }
+    b = if round {
+        let r = (outer_r + hole_r) / 2.0;
+        b.line(1, pt(c.x - 12.0, c.y - r), pt(c.x + 12.0, c.y - r))
+            .line(1, pt(c.x + r, c.y - 12.0), pt(c.x + r, c.y + 12.0))
+            .line(1, pt(c.x + 12.0, c.y + r), pt(c.x - 12.0, c.y + r))
+            .line(1, pt(c.x - r, c.y + 12.0), pt(c.x - r, c.y - 12.0))
+    } else {
+        b.line(1, pt(c.x - 30.0, c.y - 30.0), pt(c.x + 30.0, c.y - 30.0))
+            .line(1, pt(c.x - 30.0, c.y + 30.0), pt(c.x + 30.0, c.y + 30.0))
+            .line(1, pt(c.x - 42.0, c.y), pt(c.x - 24.0, c.y))
+            .line(1, pt(c.x + 24.0, c.y), pt(c.x + 42.0, c.y))
+    };
+    Ok(b.build().with_source_name("ring.json"))
+}
+
+/// The colour `t` of the way from `a` to `b` (clamped), rounded to 8 bits.
+fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> Rgb<u8> {
+    let t = t.clamp(0.0, 1.0);
+    Rgb([0, 1, 2].map(|k| (a[k] + (b[k] - a[k]) * t).round() as u8))
+}
+
+/// `n` points round an ellipse with half-axes `a`, `b` (a circle when equal), from angle 0.
+fn ellipse(c: Point, a: f64, b: f64, n: usize) -> impl Iterator<Item = Point> {
+    (0..n).map(move |k| {
+        let th = std::f64::consts::TAU * k as f64 / n as f64;
+        pt(c.x + a * th.cos(), c.y + b * th.sin())
+    })
+}
+
+fn encode_png(img: &RgbImage) -> Result<Vec<u8>, Error> {
+    let mut png = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(
+            img.as_raw(),
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(Error::Png)?;
+    Ok(png)
 }

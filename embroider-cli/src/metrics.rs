@@ -324,8 +324,10 @@ pub struct RegionReport {
     pub number: u32,
     /// The label.
     pub label: String,
-    /// Area, in mm^2.
+    /// Area, in mm^2 (holes left out).
     pub area_mm2: f64,
+    /// Number of holes (`hole-N` polygons) cut in it.
+    pub holes: usize,
     /// Whether the region is sewn with one thread (background layer only).
     pub flat: bool,
     /// Index into [`Report::threads`] of the background thread.

@@ -664,3 +664,80 @@ fn embroider_png_bytes(data: &str) -> Vec<u8> {
         other => panic!("{other:?}"),
     }
 }
+
+/// `hole-N` polygons through the binary: a valid hole is counted by `inspect` and
+/// `convert`; a hole across the outline, outside it, without its region or crossing itself
+/// fails with one line naming the shape, and writes nothing.
+#[test]
+fn holes_are_counted_and_bad_holes_refused() {
+    let (dir, design) = demo("holes");
+    let good = read_json(&design);
+    // The demo's disc, region-2, is centred at (180, 80) px with radius 49.
+    let with_hole = |points: Value, label: &str| {
+        let mut v = good.clone();
+        let mut hole = v["shapes"][0].clone();
+        hole["label"] = Value::from(label);
+        hole["points"] = points;
+        v["shapes"].as_array_mut().unwrap().push(hole);
+        v
+    };
+    let holed = dir.join("holed.json");
+    write_json(
+        &holed,
+        &with_hole(
+            serde_json::json!([[170, 70], [190, 70], [190, 90], [170, 90]]),
+            "hole-2",
+        ),
+    );
+    let out = run(&["inspect", s(&holed)]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("  region-2 (1 hole): "), "{text}");
+    assert!(text.contains("  region-1: "), "{text}");
+    let v: Value = serde_json::from_slice(&run(&["inspect", s(&holed), "--json"]).stdout).unwrap();
+    assert_eq!(v["regions"][1]["holes"], 1);
+    let dst = dir.join("holed.dst");
+    let out = run(&["convert", s(&holed), "-o", s(&dst), "--size-mm", "30"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("  region-2 (1 hole): predicted"), "{text}");
+    std::fs::remove_file(&dst).unwrap();
+
+    let bad = dir.join("bad.json");
+    let index = good["shapes"].as_array().unwrap().len();
+    for (points, label, needle) in [
+        (
+            serde_json::json!([[200, 70], [240, 70], [240, 90], [200, 90]]),
+            "hole-2",
+            format!("bad.json: shape {index} (hole-2): hole crosses the outline of region-2 at ("),
+        ),
+        (
+            serde_json::json!([[5, 5], [15, 5], [15, 15]]),
+            "hole-2",
+            format!("bad.json: shape {index} (hole-2): hole lies outside region-2"),
+        ),
+        (
+            serde_json::json!([[170, 70], [190, 70], [190, 90], [170, 90]]),
+            "hole-7",
+            format!(
+                "bad.json: shape {index} (hole-7): hole for region 7, but no polygon is labelled region-7"
+            ),
+        ),
+        (
+            serde_json::json!([[170, 70], [190, 90], [190, 70], [170, 90]]),
+            "hole-2",
+            format!("bad.json: shape {index} (hole-2): outline crosses itself at ("),
+        ),
+    ] {
+        write_json(&bad, &with_hole(points, label));
+        fails(&dir, &bad, &[], 1, &needle);
+    }
+}

@@ -54,6 +54,30 @@ impl Fixture {
         )
     }
 
+    /// `POST /api/edit` with `body`, which must succeed: the new state.
+    fn edit(&self, body: &str) -> Value {
+        let r = self.post("/api/edit", body);
+        assert_eq!(
+            r.status,
+            200,
+            "{body}: {}",
+            String::from_utf8_lossy(&r.body)
+        );
+        r.json()
+    }
+
+    /// Moves point `point` of shape `shape` to `to`, which the server must refuse (422)
+    /// with the message `embroider convert` gives for the document so edited: that message.
+    fn refused_move(&self, shape: usize, point: usize, to: [f64; 2]) -> String {
+        let body = json!({"op": "move_point", "shape": shape, "point": point, "to": to});
+        let r = self.post("/api/edit", &body.to_string());
+        assert_eq!(r.status, 422);
+        let mut edited = read(&self.file);
+        edited.shapes[shape].points[point] = to;
+        assert_eq!(r.error(), cli_message(&edited));
+        r.error()
+    }
+
     fn state(&self) -> Value {
         let r = self.get("/api/state");
         assert_eq!(r.status, 200);
@@ -244,16 +268,7 @@ fn a_stroke_edit_reruns_its_region_and_stays_unsaved() {
 #[test]
 fn strokes_vertices_and_regions_are_added_and_deleted() {
     let f = Fixture::new("ops");
-    let ok = |body: &str| {
-        let r = f.post("/api/edit", body);
-        assert_eq!(
-            r.status,
-            200,
-            "{body}: {}",
-            String::from_utf8_lossy(&r.body)
-        );
-        r.json()
-    };
+    let ok = |body: &str| f.edit(body);
     // A stroke inside the disc: the page names the region, or the server finds it.
     let s = ok(r#"{"op": "add_stroke", "region": 2, "points": [[160, 60], [200, 100]]}"#);
     assert_eq!(s["shapes"][7]["label"], "direction-2");
@@ -289,15 +304,8 @@ fn bad_edits_are_refused_with_the_cli_message_and_nothing_changes() {
 
     // Vertex 0 of the leaf (its right tip) moved past its left tip: the outline crosses
     // itself. The message is the one `embroider convert` gives for that document.
-    let r = f.post(
-        "/api/edit",
-        r#"{"op": "move_point", "shape": 0, "point": 0, "to": [10, 80]}"#,
-    );
-    assert_eq!(r.status, 422);
-    let mut crossed = read(&f.file);
-    crossed.shapes[0].points[0] = [10.0, 80.0];
-    assert_eq!(r.error(), cli_message(&crossed));
-    assert!(r.error().contains("region-1"), "{}", r.error());
+    let e = f.refused_move(0, 0, [10.0, 80.0]);
+    assert!(e.contains("region-1"), "{e}");
 
     // A stroke outside every region, and outside the region it names.
     let r = f.post(
@@ -624,4 +632,50 @@ fn the_binary_refuses_a_bad_design() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// A design with a hole: drawn as a shape of role `hole`, its vertices edited as an
+/// outline's, a vertex dragged across its region's outline refused with the CLI's message,
+/// a stroke starting in it outside its region, and gone with its region.
+#[test]
+fn holes_are_shapes_edited_like_outlines() {
+    let dir = design::temp_dir("holes");
+    let file = design::write_demo(&dir);
+    let mut doc = read(&file);
+    // The demo's disc (region-2) is centred at (180, 80) px with radius 49.
+    doc.shapes
+        .push(embroider_cli::embroider_fields::Shape::polygon(
+            "hole-2",
+            [[170.0, 70.0], [190.0, 70.0], [190.0, 90.0], [170.0, 90.0]]
+                .map(|[x, y]| embroider_cli::embroider_core::pt(x, y)),
+        ));
+    std::fs::write(&file, doc.to_json_string().unwrap()).unwrap();
+    let f = Fixture::on(dir, file);
+    let s = f.state();
+    assert_eq!(s["shapes"][7]["role"], "hole");
+    assert_eq!(s["shapes"][7]["number"], 2);
+    let ok = |body: &str| f.edit(body);
+    let s = ok(r#"{"op": "insert_point", "shape": 7, "before": 1, "at": [180, 66]}"#);
+    assert_eq!(s["shapes"][7]["points"].as_array().unwrap().len(), 5);
+    let s = ok(r#"{"op": "delete_point", "shape": 7, "point": 1}"#);
+    assert_eq!(s["shapes"][7]["points"].as_array().unwrap().len(), 4);
+
+    let e = f.refused_move(7, 1, [240.0, 70.0]);
+    assert!(
+        e.contains("shape 7 (hole-2): hole crosses the outline of region-2 at ("),
+        "{e}"
+    );
+    assert_eq!(f.state()["shapes"][7]["points"][1], json!([190.0, 70.0]));
+    let s = ok(r#"{"op": "move_point", "shape": 7, "point": 0, "to": [168, 68]}"#);
+    assert_eq!(s["shapes"][7]["points"][0], json!([168.0, 68.0]));
+    let r = f.post(
+        "/api/edit",
+        r#"{"op": "add_stroke", "region": 2, "points": [[180, 80], [185, 80]]}"#,
+    );
+    assert_eq!(r.status, 422);
+    assert!(r.error().contains("outside region-2"), "{}", r.error());
+
+    let s = ok(r#"{"op": "delete_region", "region": 2}"#);
+    let shapes = s["shapes"].as_array().unwrap();
+    assert!(shapes.iter().all(|sh| sh["number"] != 2), "{shapes:?}");
 }

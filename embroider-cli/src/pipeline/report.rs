@@ -53,6 +53,7 @@ pub(super) fn build_report(
             number: r.number,
             label: r.label.clone(),
             area_mm2: r.region.area(),
+            holes: r.region.hole_count(),
             flat: a.foreground.is_none(),
             background_thread: slot(a.background),
             foreground_thread: a.foreground.map(slot),

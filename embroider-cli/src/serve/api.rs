@@ -180,28 +180,29 @@ pub(super) async fn options(
 #[derive(Debug, Deserialize)]
 #[serde(tag = "op", rename_all = "snake_case")]
 enum Edit {
-    /// Move a stroke end or an outline vertex.
+    /// Move a stroke end or a vertex of an outline or a hole.
     MovePoint {
         shape: usize,
         point: usize,
         to: [f64; 2],
     },
-    /// A new outline vertex before vertex `before` (`before` = the vertex count appends).
+    /// A new vertex of an outline or a hole before vertex `before` (`before` = the vertex
+    /// count appends).
     InsertPoint {
         shape: usize,
         before: usize,
         at: [f64; 2],
     },
-    /// Delete an outline vertex.
+    /// Delete a vertex of an outline or a hole.
     DeletePoint { shape: usize, point: usize },
     /// A new stroke `direction-N`; `region` N, or the region containing its first point.
     AddStroke {
         region: Option<u32>,
         points: Vec<[f64; 2]>,
     },
-    /// Delete a shape (a stroke, or a region).
+    /// Delete a shape (a stroke, a hole, or a region's outline alone).
     DeleteShape { shape: usize },
-    /// Delete `region-N` and its strokes `direction-N`.
+    /// Delete `region-N` with its holes `hole-N` and strokes `direction-N`.
     DeleteRegion { region: u32 },
     /// A new region `region-N`, N the next free number, with a first stroke `direction-N`
     /// (the pipeline needs one per region): `stroke`, or across the outline's longest
@@ -342,8 +343,12 @@ fn apply(doc: &LabelmeDocument, edit: Edit) -> Result<LabelmeDocument, ApiError>
                 return Err(no_point(shape, point, n));
             }
             if n <= 3 {
+                let instead = match ShapeRole::parse(&s.label) {
+                    Ok(ShapeRole::Hole(_)) => "hole",
+                    _ => "region",
+                };
                 return Err(ApiError::edit(format!(
-                    "shape {shape} ({}): an outline keeps at least 3 vertices; delete the region instead",
+                    "shape {shape} ({}): an outline keeps at least 3 vertices; delete the {instead} instead",
                     s.label
                 )));
             }
@@ -354,9 +359,9 @@ fn apply(doc: &LabelmeDocument, edit: Edit) -> Result<LabelmeDocument, ApiError>
             let start = points[0];
             let number = match region {
                 Some(n) => {
-                    let outline = region_outline(&doc, n)
+                    region_outline(&doc, n)
                         .ok_or_else(|| ApiError::edit(format!("region-{n}: no such region")))?;
-                    if !contains(outline, start) {
+                    if !in_region(&doc, n, start) {
                         return Err(ApiError::edit(format!(
                             "the stroke starts at ({:.1}, {:.1}) px, outside region-{n}",
                             start[0], start[1]
@@ -365,8 +370,8 @@ fn apply(doc: &LabelmeDocument, edit: Edit) -> Result<LabelmeDocument, ApiError>
                     n
                 }
                 None => regions(&doc)
-                    .find(|(_, outline)| contains(outline, start))
                     .map(|(n, _)| n)
+                    .find(|&n| in_region(&doc, n, start))
                     .ok_or_else(|| {
                         ApiError::edit(format!(
                             "the stroke starts at ({:.1}, {:.1}) px, outside every region",
@@ -385,7 +390,7 @@ fn apply(doc: &LabelmeDocument, edit: Edit) -> Result<LabelmeDocument, ApiError>
                 .ok_or_else(|| ApiError::edit(format!("region-{region}: no such region")))?;
             doc.shapes.retain(|s| {
                 !matches!(ShapeRole::parse(&s.label),
-                    Ok(ShapeRole::Region(n) | ShapeRole::Direction(n)) if n == region)
+                    Ok(ShapeRole::Region(n) | ShapeRole::Hole(n) | ShapeRole::Direction(n)) if n == region)
             });
         }
         Edit::AddRegion { points, stroke } => {
@@ -447,14 +452,14 @@ fn shape_mut(doc: &mut LabelmeDocument, shape: usize) -> Result<&mut Shape, ApiE
         .ok_or_else(|| ApiError::edit(format!("shape {shape}: no such shape ({n} shapes)")))
 }
 
-/// A region's outline: vertices are inserted and deleted only there (a stroke keeps its two
-/// ends).
+/// A region's outline or a hole: vertices are inserted and deleted only there (a stroke keeps
+/// its two ends).
 fn outline_mut(doc: &mut LabelmeDocument, shape: usize) -> Result<&mut Shape, ApiError> {
     let s = shape_mut(doc, shape)?;
     match ShapeRole::parse(&s.label) {
-        Ok(ShapeRole::Region(_)) => Ok(s),
+        Ok(ShapeRole::Region(_) | ShapeRole::Hole(_)) => Ok(s),
         _ => Err(ApiError::edit(format!(
-            "shape {shape} ({}): vertices are added and deleted on region outlines only",
+            "shape {shape} ({}): vertices are added and deleted on region outlines and holes only",
             s.label
         ))),
     }
@@ -502,6 +507,17 @@ fn region_outline(doc: &LabelmeDocument, n: u32) -> Option<&[[f64; 2]]> {
     regions(doc).find(|&(m, _)| m == n).map(|(_, o)| o)
 }
 
+/// Whether `p` is inside region `n`: inside its outline and outside its holes.
+fn in_region(doc: &LabelmeDocument, n: u32, p: [f64; 2]) -> bool {
+    let in_hole = || {
+        doc.shapes.iter().any(|s| {
+            matches!(ShapeRole::parse(&s.label), Ok(ShapeRole::Hole(m)) if m == n)
+                && contains(&s.points, p)
+        })
+    };
+    region_outline(doc, n).is_some_and(|o| contains(o, p)) && !in_hole()
+}
+
 /// Whether `p` is inside the polygon (even-odd rule).
 fn contains(polygon: &[[f64; 2]], p: [f64; 2]) -> bool {
     let mut inside = false;
@@ -539,6 +555,7 @@ fn state_json(shared: &Shared, s: &Session) -> Value {
         .map(|(index, sh)| {
             let (role, number) = match ShapeRole::parse(&sh.label) {
                 Ok(ShapeRole::Region(n)) => ("region", Some(n)),
+                Ok(ShapeRole::Hole(n)) => ("hole", Some(n)),
                 Ok(ShapeRole::Direction(n)) => ("direction", Some(n)),
                 _ => ("other", None),
             };

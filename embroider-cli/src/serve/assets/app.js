@@ -12,7 +12,7 @@ const TIMINGS_KEPT = 50;
 
 let state = null; // the last state the server sent
 let mode = "select";
-let selected = null; // {kind: "stroke", shape} | {kind: "vertex", shape, point} | {kind: "region", shape}
+let selected = null; // {kind: "stroke", shape} | {kind: "vertex", shape, point} | {kind: "region", shape} (a region or a hole)
 let box = { x: 0, y: 0, w: 1, h: 1 }; // the SVG's viewBox
 let queue = Promise.resolve();
 let pending = 0; // requests in flight
@@ -137,6 +137,11 @@ function drawStitches(s) {
   $("stitches").innerHTML = out;
 }
 
+/// Region outlines and holes: polygons whose vertices are edited alike.
+function isPolygon(sh) {
+  return sh.role === "region" || sh.role === "hole";
+}
+
 function regionOf(s, number) {
   return s.shapes.find((sh) => sh.role === "region" && sh.number === number);
 }
@@ -147,16 +152,20 @@ function drawShapes(s) {
   g.replaceChildren();
   h.replaceChildren();
   for (const sh of s.shapes) {
-    if (sh.role === "region") {
+    if (isPolygon(sh)) {
       const sel = selected && selected.shape === sh.index;
+      const hole = sh.role === "hole" ? " hole" : "";
       el("polygon", { class: "halo", points: pts(sh.points) }, g);
-      el("polygon", { class: "outline" + (sel ? " selected" : ""), points: pts(sh.points) }, g);
+      el("polygon", { class: "outline" + hole + (sel ? " selected" : ""), points: pts(sh.points) }, g);
       const hit = el("polygon", { class: "outline-hit", points: pts(sh.points), "data-shape": sh.index }, g);
       hit.addEventListener("pointerdown", (e) => {
         if (mode !== "select" || e.button !== 0) return;
         e.stopPropagation();
         if (!selected || selected.shape !== sh.index) select({ kind: "region", shape: sh.index });
       });
+      // A hole is told by its dashed outline; its label would sit on its region's (the
+      // centroid of a ring lies in its hole).
+      if (hole) continue;
       const c = centroid(sh.points);
       const t = el("text", { class: "label", x: c[0], y: c[1], "text-anchor": "middle" }, g);
       t.textContent = sh.label;
@@ -177,17 +186,17 @@ function drawShapes(s) {
   }
   const r = handleRadius();
   for (const sh of s.shapes) {
-    if (sh.role !== "region" && sh.role !== "direction") continue;
+    if (!isPolygon(sh) && sh.role !== "direction") continue;
     // An outline's vertices show once it is selected (a traced outline has hundreds).
-    if (sh.role === "region" && !(selected && selected.shape === sh.index)) continue;
+    if (isPolygon(sh) && !(selected && selected.shape === sh.index)) continue;
     const last = sh.points.length - 1;
     sh.points.forEach((p, i) => {
       if (sh.role === "direction" && i !== 0 && i !== last) return;
       const isSel = selected && selected.shape === sh.index &&
         (selected.kind === "stroke" || (selected.kind === "vertex" && selected.point === i));
       const c = el("circle", {
-        class: `handle ${sh.role === "region" ? "vertex" : "end"}${isSel ? " selected" : ""}`,
-        cx: p[0], cy: p[1], r: sh.role === "region" ? r * 0.75 : r,
+        class: `handle ${isPolygon(sh) ? "vertex" : "end"}${isSel ? " selected" : ""}`,
+        cx: p[0], cy: p[1], r: isPolygon(sh) ? r * 0.75 : r,
         "data-shape": sh.index, "data-point": i,
       }, h);
       c.addEventListener("pointerdown", (e) => startDrag(e, sh, i, c));
@@ -338,7 +347,7 @@ function startDrag(e, sh, i, handle) {
   if (mode !== "select" || e.button !== 0) return;
   e.stopPropagation();
   e.preventDefault();
-  selected = sh.role === "region" ? { kind: "vertex", shape: sh.index, point: i } : { kind: "stroke", shape: sh.index };
+  selected = isPolygon(sh) ? { kind: "vertex", shape: sh.index, point: i } : { kind: "stroke", shape: sh.index };
   try { handle.setPointerCapture(e.pointerId); } catch { /* a synthetic event has no pointer to capture */ }
   const start = toImage(e);
   const orig = sh.points[i];
@@ -362,7 +371,7 @@ function startDrag(e, sh, i, handle) {
     const t0 = performance.now();
     if (!moved || ev.type === "pointercancel") { render(state); return; }
     const to = points[i].map((v) => Math.round(v * 100) / 100);
-    change(sh.role === "region" ? "vertex" : "stroke", "/api/edit", { op: "move_point", shape: sh.index, point: i, to }, t0);
+    change(isPolygon(sh) ? "vertex" : "stroke", "/api/edit", { op: "move_point", shape: sh.index, point: i, to }, t0);
   };
   handle.addEventListener("pointermove", move);
   handle.addEventListener("pointerup", up);
@@ -377,7 +386,7 @@ function startDrag(e, sh, i, handle) {
 function insertVertex(e) {
   if (!selected || selected.kind === "stroke") return;
   const sh = state.shapes[selected.shape];
-  if (!sh || sh.role !== "region") return;
+  if (!sh || !isPolygon(sh)) return;
   const p = toImage(e);
   let best = 0, bestD = Infinity;
   for (let i = 0; i < sh.points.length; i++) {
@@ -406,6 +415,8 @@ function deleteSelected() {
   else if (s.kind === "vertex") {
     selected = { kind: "region", shape: s.shape };
     change("delete", "/api/edit", { op: "delete_point", shape: s.shape, point: s.point });
+  } else if (state.shapes[s.shape].role === "hole") {
+    change("delete", "/api/edit", { op: "delete_shape", shape: s.shape });
   } else change("delete", "/api/edit", { op: "delete_region", region: state.shapes[s.shape].number });
 }
 
@@ -424,9 +435,11 @@ function area(poly) {
   return Math.abs(a / 2);
 }
 
-/// The region a new stroke starting at `p` belongs to: the smallest containing it.
+/// The region a new stroke starting at `p` belongs to: the smallest containing it (a point
+/// in one of a region's holes is outside it).
 function regionAt(p) {
-  const hits = state.shapes.filter((s) => s.role === "region" && inside(s.points, p));
+  const inHole = (n) => state.shapes.some((s) => s.role === "hole" && s.number === n && inside(s.points, p));
+  const hits = state.shapes.filter((s) => s.role === "region" && inside(s.points, p) && !inHole(s.number));
   hits.sort((a, b) => area(a.points) - area(b.points));
   return hits[0];
 }

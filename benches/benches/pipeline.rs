@@ -3,7 +3,9 @@
 //! and a preview within 1.0 s), with the four writers and the PNG preview.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use embroider_cli::{LiveDesign, PipelineParams, convert, demo_document};
+use embroider_cli::{
+    DiscFlow, LiveDesign, PipelineParams, convert, demo_document, flow_disc_document, ring_document,
+};
 use embroider_stitch::{Format, PreviewParams, write_png};
 use std::hint::black_box;
 
@@ -15,6 +17,18 @@ fn pipeline(c: &mut Criterion) {
     g.bench_function("demo/convert", |b| {
         b.iter(|| convert(black_box(&demo), &params, &mut |_| {}).unwrap())
     });
+    // Issue 16: a hole with its laps, and the discs round singular points with their dots.
+    let at_50 = PipelineParams::default().with_size_mm(50.0);
+    for (name, doc) in [
+        ("ring-round-50mm/convert", ring_document(true)),
+        ("whirl-50mm/convert", flow_disc_document(DiscFlow::Whirl)),
+        ("flower-50mm/convert", flow_disc_document(DiscFlow::Radial)),
+    ] {
+        let doc = doc.expect("the generated design builds");
+        g.bench_function(name, |b| {
+            b.iter(|| convert(black_box(&doc), &at_50, &mut |_| {}).unwrap())
+        });
+    }
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../shared/fixtures/feather/feather.json");
     if let Ok(doc) = embroider_fields::LabelmeDocument::from_path(&path) {

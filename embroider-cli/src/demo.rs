@@ -1,6 +1,6 @@
 //! The built-in demo design (`embroider demo`), also the input of tests and benches.
 
-use embroider_core::{Point, Region, pt};
+use embroider_core::{Point, Region, Vector, pt};
 use embroider_fields::LabelmeDocument;
 use image::{ImageEncoder as _, Rgb, RgbImage};
 
@@ -117,6 +117,60 @@ pub fn ring_document_with(round: bool, middle: RingMiddle) -> Result<LabelmeDocu
             .line(1, pt(c.x + 24.0, c.y), pt(c.x + 42.0, c.y))
     };
     Ok(b.build().with_source_name("ring.json"))
+}
+
+/// The flow of [`flow_disc_document`]'s strokes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiscFlow {
+    /// Round the centre, anticlockwise on screen: a whirl (a vortex at the centre).
+    Whirl,
+    /// Out of the centre: a flower's centre (a source).
+    Radial,
+}
+
+impl DiscFlow {
+    /// The flow's direction at `r` from the centre (unit; undefined at the centre).
+    pub fn direction(self, r: Vector) -> Vector {
+        let u = r / r.norm();
+        match self {
+            DiscFlow::Whirl => Vector::new(-u.y, u.x),
+            DiscFlow::Radial => u,
+        }
+    }
+}
+
+/// A one-region design with a singular point (issue 16): a disc of radius 89.5 px (a
+/// 96-gon) centred in a 200 x 200 px image, shaded along x from straw to dark blue (`t` from
+/// 0.25 to 0.75 across the disc, the two colours mixed in sRGB), white around, with 52
+/// strokes 12 px long along `flow` on circles of radius 25, 50 and 75 px (12, 16 and 24 of
+/// them). Embedded as `imageData` with `imagePath` `disc.png`, source name `disc.json`.
+pub fn flow_disc_document(flow: DiscFlow) -> Result<LabelmeDocument, Error> {
+    let (w, h) = (200u32, 200u32);
+    let c = pt(100.0, 100.0);
+    let radius = 90.0;
+    let img = RgbImage::from_fn(w, h, |x, y| {
+        let p = pt(f64::from(x) + 0.5, f64::from(y) + 0.5);
+        if (p - c).norm() > radius {
+            return Rgb([255, 255, 255]);
+        }
+        let t = 0.25 + 0.5 * (p.x - (c.x - radius)) / (2.0 * radius);
+        lerp([240.0, 220.0, 120.0], [40.0, 60.0, 150.0], t)
+    });
+    let png = encode_png(&img)?;
+    let mut b = LabelmeDocument::builder()
+        .image_path("disc.png")
+        .image_data(&png)
+        .image_size(w, h)
+        .region(1, ellipse(c, radius - 0.5, radius - 0.5, 96));
+    for (r, n, phase) in [(25.0, 12, 0.0), (50.0, 16, 0.5), (75.0, 24, 0.0)] {
+        for k in 0..n {
+            let a = std::f64::consts::TAU * (f64::from(k) + phase) / f64::from(n);
+            let p = c + Vector::new(a.cos(), a.sin()) * r;
+            let d = flow.direction(p - c) * 6.0;
+            b = b.line(1, p - d, p + d);
+        }
+    }
+    Ok(b.build().with_source_name("disc.json"))
 }
 
 /// The colour `t` of the way from `a` to `b` (clamped), rounded to 8 bits.

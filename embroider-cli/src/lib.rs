@@ -49,7 +49,9 @@ mod pipeline;
 #[cfg(feature = "serve")]
 pub mod serve;
 
-pub use demo::{RingMiddle, demo_document, ring_document, ring_document_with};
+pub use demo::{
+    DiscFlow, RingMiddle, demo_document, flow_disc_document, ring_document, ring_document_with,
+};
 pub use error::{Error, RegionError, one_line};
 pub use live::{LiveDesign, Rerun};
 pub use metrics::{

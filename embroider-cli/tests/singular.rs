@@ -3,79 +3,18 @@
 //! point is found and reported, the foreground follows the true field, no stitch is too
 //! short and nothing piles up at the centre.
 
-use embroider_cli::{PipelineOutput, PipelineParams, convert};
-use embroider_core::{Point, Vector, pt};
-use embroider_fields::LabelmeDocument;
+use embroider_cli::{
+    DiscFlow as Flow, PipelineOutput, PipelineParams, convert, flow_disc_document,
+};
+use embroider_core::{Point, pt};
 use embroider_stitch::Command;
-use image::{ImageEncoder, Rgb, RgbImage};
 
-const SIZE_PX: u32 = 200;
-const CENTRE: (f64, f64) = (100.0, 100.0);
 const RADIUS_PX: f64 = 90.0;
 const SIZE_MM: f64 = 50.0;
 
-#[derive(Clone, Copy, PartialEq, Debug)]
-enum Flow {
-    Whirl,
-    Radial,
-}
-
-impl Flow {
-    /// The true direction at `r` from the centre.
-    fn direction(self, r: Vector) -> Vector {
-        let u = r / r.norm();
-        match self {
-            Flow::Whirl => Vector::new(-u.y, u.x),
-            Flow::Radial => u,
-        }
-    }
-}
-
-/// A 200 px disc shaded along x between two colours (the tone the foreground follows), with
-/// 52 short strokes on three circles along `flow`.
-fn disc(flow: Flow) -> LabelmeDocument {
-    let c = pt(CENTRE.0, CENTRE.1);
-    let (s1, s2) = ([240.0, 220.0, 120.0], [40.0, 60.0, 150.0]);
-    let img = RgbImage::from_fn(SIZE_PX, SIZE_PX, |x, y| {
-        let p = pt(f64::from(x) + 0.5, f64::from(y) + 0.5);
-        if (p - c).norm() > RADIUS_PX {
-            return Rgb([255, 255, 255]);
-        }
-        let t = 0.25 + 0.5 * (p.x - (c.x - RADIUS_PX)) / (2.0 * RADIUS_PX);
-        Rgb([0, 1, 2].map(|k| ((1.0 - t) * s1[k] + t * s2[k]).round() as u8))
-    });
-    let mut png = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(
-            img.as_raw(),
-            SIZE_PX,
-            SIZE_PX,
-            image::ExtendedColorType::Rgb8,
-        )
-        .unwrap();
-    let circle = |r: f64, n: usize, phase: f64| {
-        (0..n).map(move |k| {
-            let a = std::f64::consts::TAU * (k as f64 + phase) / n as f64;
-            c + Vector::new(a.cos(), a.sin()) * r
-        })
-    };
-    let mut b = LabelmeDocument::builder()
-        .image_path("disc.png")
-        .image_data(&png)
-        .image_size(SIZE_PX, SIZE_PX)
-        .region(1, circle(RADIUS_PX - 0.5, 96, 0.0));
-    for (r, n, phase) in [(25.0, 12, 0.0), (50.0, 16, 0.5), (75.0, 24, 0.0)] {
-        for p in circle(r, n, phase) {
-            let d = flow.direction(p - c) * 6.0;
-            b = b.line(1, p - d, p + d);
-        }
-    }
-    b.build().with_source_name("disc.json")
-}
-
 fn run(flow: Flow) -> PipelineOutput {
     let params = PipelineParams::default().with_size_mm(SIZE_MM);
-    convert(&disc(flow), &params, &mut |_| {}).unwrap()
+    convert(&flow_disc_document(flow).unwrap(), &params, &mut |_| {}).unwrap()
 }
 
 /// The stitch segments of each colour block, in design coordinates.

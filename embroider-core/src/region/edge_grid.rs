@@ -110,6 +110,32 @@ impl EdgeGrid {
         self.rows.row(r)
     }
 
+    /// Crossing-number test of `p` against the edges `v[e] -> v[next[e]]` of its row that
+    /// `keep` accepts: whether a ray from `p` towards +x crosses them an odd number of times.
+    pub(super) fn row_parity(
+        &self,
+        p: Point,
+        v: &[Point],
+        next: &[u32],
+        keep: impl Fn(usize) -> bool,
+    ) -> bool {
+        let mut inside = false;
+        for &e in self.row_edges(self.row_of(p.y)) {
+            let e = e as usize;
+            if !keep(e) {
+                continue;
+            }
+            let (a, b) = (v[e], v[next[e] as usize]);
+            if (a.y > p.y) != (b.y > p.y) {
+                let x = a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x);
+                if x > p.x {
+                    inside = !inside;
+                }
+            }
+        }
+        inside
+    }
+
     /// Calls `f` for every cell the segment passes through.
     pub(super) fn for_cells_on_segment(&self, a: Point, b: Point, mut f: impl FnMut(usize)) {
         let corners = GridSpec {

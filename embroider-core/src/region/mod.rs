@@ -124,26 +124,42 @@ impl Region {
         let bbox = BBox::from_points(outer).expect("at least 3 vertices");
         let scale = bbox.longest_side();
         let eps = 1e-9 * (1.0 + scale);
-        let mut area = shoelace(outer);
         // No ring meets another, so one vertex tells on which side of a ring a whole other
-        // ring lies.
+        // ring lies. Both tests go through edge grids (row by row), so a region with many
+        // holes is not quadratic in them: first the outline's own, then, every hole being
+        // inside, the region's.
+        if rings.len() > 2 {
+            let outer_next: Vec<u32> = (0..rings[1]).map(|i| ((i + 1) % rings[1]) as u32).collect();
+            let outer_grid = EdgeGrid::build(outer, &outer_next, bbox);
+            for k in 1..rings.len() - 1 {
+                let probe = vertices[rings[k]];
+                if !bbox.contains(probe)
+                    || !outer_grid.row_parity(probe, outer, &outer_next, |_| true)
+                {
+                    return Err(Error::HoleOutside {
+                        hole: k - 1,
+                        x: probe.x,
+                        y: probe.y,
+                    });
+                }
+            }
+        }
+        let grid = EdgeGrid::build(&vertices, &next, bbox);
+        let ring_of = |e: usize| rings.partition_point(|&s| s <= e) - 1;
+        let mut area = shoelace(outer);
         for k in 1..rings.len() - 1 {
             let ring = &vertices[rings[k]..rings[k + 1]];
             let probe = ring[0];
-            if !inside_ring(outer, probe) {
-                return Err(Error::HoleOutside {
+            let others = |e: usize| !matches!(ring_of(e), 0) && ring_of(e) != k;
+            if grid.row_parity(probe, &vertices, &next, others) {
+                // Inside some other hole: which one (an error, so a plain scan will do).
+                let other = (1..rings.len() - 1)
+                    .find(|&j| j != k && inside_ring(&vertices[rings[j]..rings[j + 1]], probe))
+                    .unwrap_or(k);
+                return Err(Error::HoleInHole {
                     hole: k - 1,
-                    x: probe.x,
-                    y: probe.y,
+                    other: other - 1,
                 });
-            }
-            for j in 1..rings.len() - 1 {
-                if j != k && inside_ring(&vertices[rings[j]..rings[j + 1]], probe) {
-                    return Err(Error::HoleInHole {
-                        hole: k - 1,
-                        other: j - 1,
-                    });
-                }
             }
             area += shoelace(ring);
         }
@@ -154,7 +170,6 @@ impl Region {
             acc += (vertices[next[i] as usize] - vertices[i]).norm();
             cum.push(acc);
         }
-        let grid = EdgeGrid::build(&vertices, &next, bbox);
         Ok(Region {
             vertices,
             rings,

@@ -14,7 +14,7 @@
 //! [`EndReason::Loop`]).
 
 use crate::field::{DensityField, DirectionField};
-use crate::geom::{Point, Vector, perp};
+use crate::geom::{Point, perp};
 use crate::region::Region;
 use crate::streamlines::Streamline;
 use crate::trace::{Cut, EndReason, SourceKind, TraceParams, trace_to};
@@ -41,12 +41,8 @@ where
         let Some(cut) = best_cut(region, direction, density, h, hole) else {
             continue;
         };
+        let c = cut.cut;
         for seed in seeds(&cut, lines) {
-            let c = Cut {
-                a: cut.a,
-                b: cut.b,
-                normal: cut.normal,
-            };
             let (mut points, mut end) = trace_to(region, direction, seed, false, params, Some(&c));
             if end != EndReason::Loop {
                 // Not a closed lap (the flow spirals out to the outline, say): the seed is
@@ -81,10 +77,8 @@ where
 
 /// A cut and the flux through it, sampled.
 struct CutFlux {
-    a: Point,
-    b: Point,
-    /// Unit normal of the cut, turned so the flux through it is positive.
-    normal: Vector,
+    /// The cut, its normal turned so the flux through it is positive.
+    cut: Cut,
     /// Sample positions along the cut (distance from `a`, mm) and the mass of lines crossing
     /// each sample's piece along `normal` (flux the other way counts nothing).
     samples: Vec<(f64, f64)>,
@@ -106,12 +100,11 @@ where
     V: DirectionField + ?Sized,
     A: DensityField + ?Sized,
 {
-    let ring = region.rings().nth(hole)?;
-    let first = region.rings().take(hole).map(<[Point]>::len).sum::<usize>();
-    let s0 = region.arclength_at_vertex(first);
-    let len = (0..ring.len())
+    let ring = region.ring_range(hole);
+    let s0 = region.arclength_at_vertex(ring.start);
+    let len = ring
         .map(|i| {
-            let (a, b) = region.edge(first + i);
+            let (a, b) = region.edge(i);
             (b - a).norm()
         })
         .sum::<f64>();
@@ -155,9 +148,11 @@ where
             best = Some((
                 flux.abs(),
                 CutFlux {
-                    a,
-                    b,
-                    normal: m * sign,
+                    cut: Cut {
+                        a,
+                        b,
+                        normal: m * sign,
+                    },
                     samples,
                 },
             ));
@@ -169,8 +164,9 @@ where
 /// Seeds along the cut where the lines crossing it fall short of its flux: the cut's mass
 /// in unit leaves, each crossing (along the normal) counted in its leaf, and a seed at the
 /// centre of mass of each leaf left short, carrying any surplus or deficit to the next.
-fn seeds(cut: &CutFlux, lines: &[Streamline]) -> Vec<Point> {
-    let total: f64 = cut.samples.iter().map(|s| s.1).sum();
+fn seeds(flux: &CutFlux, lines: &[Streamline]) -> Vec<Point> {
+    let cut = &flux.cut;
+    let total: f64 = flux.samples.iter().map(|s| s.1).sum();
     let count = total.round() as usize;
     if count == 0 {
         return Vec::new();
@@ -183,7 +179,7 @@ fn seeds(cut: &CutFlux, lines: &[Streamline]) -> Vec<Point> {
     let mut centres = Vec::with_capacity(count);
     let mut bounds = Vec::with_capacity(count);
     let (mut filled, mut moment) = (0.0, 0.0);
-    for &(s, mut w) in &cut.samples {
+    for &(s, mut w) in &flux.samples {
         while w > 0.0 {
             let last = centres.len() + 1 == count;
             let take = if last { w } else { w.min(unit - filled) };
@@ -244,7 +240,7 @@ fn seeds(cut: &CutFlux, lines: &[Streamline]) -> Vec<Point> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::pt;
+    use crate::geom::{Vector, pt};
 
     fn ring(c: Point, r: f64, n: usize) -> Vec<Point> {
         (0..n)

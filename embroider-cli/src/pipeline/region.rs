@@ -65,8 +65,8 @@ pub(crate) struct FieldInfo {
     pub(crate) singular_points: Vec<SingularPoint>,
     /// Their search's wall time, in ms.
     pub(crate) singular_ms: f64,
-    /// The foreground's region with a disc cut round each singular point, and the discs;
-    /// `None` without any.
+    /// The region with a disc cut round each singular point, for both layers, and the
+    /// discs; `None` without any.
     pub(crate) singular_cut: Option<SingularCut>,
 }
 
@@ -439,18 +439,17 @@ pub(crate) fn stitch_report<V: DirectionField + ?Sized>(
     report.direction_error_deg = direction_error_runs(runs, dir);
 }
 
-/// Where a layer's lines go: the region the engine and the regulariser keep them in (the
-/// foreground's has discs cut round singular points), the one the joiner keeps its
-/// connectors in, and lines joined as they are (the dots over those discs).
+/// Where a layer's lines go: the region the engine, the regulariser and the joiner keep
+/// them in (with discs cut round singular points, when the field has some), and lines joined
+/// as they are (the dots over those discs).
 pub(crate) struct LayerArea<'a> {
     pub(crate) region: &'a Region,
-    pub(crate) engine: &'a Region,
     pub(crate) dots: Vec<Vec<Point>>,
 }
 
 impl<'a> LayerArea<'a> {
-    /// The region, with the discs of `cut` round its singular points kept free of lines
-    /// and covered by dots of the layer's thread (issue 16).
+    /// `region`, or with `cut` the region with the discs round its singular points kept
+    /// free of lines and covered by dots of the layer's thread (issue 16).
     pub(crate) fn new<V, A>(
         region: &'a Region,
         cut: Option<&'a SingularCut>,
@@ -465,19 +464,12 @@ impl<'a> LayerArea<'a> {
         match cut {
             Some(cut) => LayerArea {
                 region: &cut.region,
-                engine: &cut.region,
                 dots: dot_lines(&cut.discs, dir, den, b),
             },
-            None => LayerArea::plain(region),
-        }
-    }
-
-    /// The region alone.
-    pub(crate) fn plain(region: &'a Region) -> LayerArea<'a> {
-        LayerArea {
-            region,
-            engine: region,
-            dots: Vec::new(),
+            None => LayerArea {
+                region,
+                dots: Vec::new(),
+            },
         }
     }
 }
@@ -502,7 +494,7 @@ where
     let t = Instant::now();
     let engine = EngineParams::DEFAULT.with_thread_width_mm(b);
     let region = area.region;
-    let s = streamlines(area.engine, dir, den, &engine)?;
+    let s = streamlines(region, dir, den, &engine)?;
     timings.engine_ms = ms(t);
     let lines: Vec<Vec<Point>> = s
         .lines
@@ -527,7 +519,7 @@ where
     let reg_params = RegularizeParams::DEFAULT
         .with_thread_width_mm(b)
         .with_weights(Weights::from_trade_off(params.trade_off));
-    let regularizer = Regularizer::new(area.engine, &lines, dir, den, &reg_params)?;
+    let regularizer = Regularizer::new(region, &lines, dir, den, &reg_params)?;
     drop(lines);
     let mut solved = regularizer.solve();
     report.density_error = density_error(&solved.lines, regularizer.density_edges());

@@ -97,6 +97,7 @@ impl Region {
             next.extend((lo + 1..hi).map(|i| i as u32));
             next.push(lo as u32);
         }
+        let ring_of = |e: usize| rings.partition_point(|&s| s <= e) - 1;
         if rings.len() > 2 {
             // Each ring is simple on its own; what is left is where two rings meet.
             if let Err(Error::SelfIntersection {
@@ -106,7 +107,6 @@ impl Region {
                 y,
             }) = find_self_intersection(&vertices, &next)
             {
-                let ring_of = |e: usize| rings.partition_point(|&s| s <= e) - 1;
                 let (a, b) = (ring_of(first), ring_of(second));
                 return Err(if a == 0 {
                     Error::HoleCrossesOutline { hole: b - 1, x, y }
@@ -129,12 +129,13 @@ impl Region {
         // holes is not quadratic in them: first the outline's own, then, every hole being
         // inside, the region's.
         if rings.len() > 2 {
-            let outer_next: Vec<u32> = (0..rings[1]).map(|i| ((i + 1) % rings[1]) as u32).collect();
-            let outer_grid = EdgeGrid::build(outer, &outer_next, bbox);
+            // The outline's part of the next-vertex table is its own.
+            let outer_next = &next[..rings[1]];
+            let outer_grid = EdgeGrid::build(outer, outer_next, bbox);
             for k in 1..rings.len() - 1 {
                 let probe = vertices[rings[k]];
                 if !bbox.contains(probe)
-                    || !outer_grid.row_parity(probe, outer, &outer_next, |_| true)
+                    || !outer_grid.row_parity(probe, outer, outer_next, |_| true)
                 {
                     return Err(Error::HoleOutside {
                         hole: k - 1,
@@ -145,12 +146,14 @@ impl Region {
             }
         }
         let grid = EdgeGrid::build(&vertices, &next, bbox);
-        let ring_of = |e: usize| rings.partition_point(|&s| s <= e) - 1;
         let mut area = shoelace(outer);
         for k in 1..rings.len() - 1 {
             let ring = &vertices[rings[k]..rings[k + 1]];
             let probe = ring[0];
-            let others = |e: usize| !matches!(ring_of(e), 0) && ring_of(e) != k;
+            let others = |e: usize| {
+                let r = ring_of(e);
+                r != 0 && r != k
+            };
             if grid.row_parity(probe, &vertices, &next, others) {
                 // Inside some other hole: which one (an error, so a plain scan will do).
                 let other = (1..rings.len() - 1)
@@ -209,6 +212,11 @@ impl Region {
     /// Number of holes.
     pub fn hole_count(&self) -> usize {
         self.rings.len() - 2
+    }
+
+    /// The vertex (and edge) indices of ring `k`: 0 the outline, `k + 1` hole `k`.
+    pub fn ring_range(&self, k: usize) -> std::ops::Range<usize> {
+        self.rings[k]..self.rings[k + 1]
     }
 
     /// The ring holding edge (or vertex) `i`: 0 for the outline, `k + 1` for hole `k`.

@@ -4,6 +4,7 @@
 
 use crate::error::Error;
 use crate::geom::Point;
+use spade::handles::FixedVertexHandle;
 use spade::{ConstrainedDelaunayTriangulation, HasPosition, Triangulation as _};
 
 /// A vertex of a streamline: line index and position along it.
@@ -60,33 +61,72 @@ impl HasPosition for Vtx {
 /// density edges), segments shorter than `merge_tolerance` are not constraints, and a segment
 /// that would cross an existing constraint (lines touching or crossing) is skipped rather
 /// than forced, with both counted in the result.
+///
+/// One triangulation, not two: the plain Delaunay triangulation of the vertices is built in
+/// bulk, the streamline segments already among its edges (nearly all: the vertices along a
+/// line are closer than the lines are apart) are marked as constraints by a lookup each, and
+/// only the others are inserted. The result is the constrained Delaunay triangulation
+/// either way. Building the plain triangulation first and, when a segment was missing (at
+/// 400 mm always), the constrained one in bulk from scratch cost 2.5 times as much
+/// (issue 17, docs/benchmarks.md).
 pub fn triangulate_lines(
     lines: &[Vec<Point>],
     merge_tolerance: f64,
 ) -> Result<LineTriangulation, Error> {
     let (vertices, offsets) = flat_vertices(lines);
     let input = spade_input(lines, &vertices)?;
-    if let Some(cross_edges) =
-        delaunay_shortcut(&input, &vertices, &offsets, lines, merge_tolerance)
-    {
-        return Ok(LineTriangulation {
-            vertices,
-            offsets,
-            cross_edges,
-            merged: 0,
-            skipped_constraints: 0,
-        });
-    }
-    let edges = constraint_edges(lines, &offsets, merge_tolerance);
-    let mut skipped = 0;
-    let cdt =
-        ConstrainedDelaunayTriangulation::<Vtx>::try_bulk_load_cdt(input, edges, |_| skipped += 1)
-            .map_err(|_| Error::Triangulation {
-                reason: "the streamline vertices cannot be triangulated (huge coordinates)",
-            })?;
-    // Vertices that coincide with one already in the triangulation are left out by spade.
+    let mut cdt = ConstrainedDelaunayTriangulation::<Vtx>::bulk_load(input).map_err(|_| {
+        Error::Triangulation {
+            reason: "the streamline vertices cannot be triangulated (huge coordinates)",
+        }
+    })?;
+    // Vertices that coincide with one already in the triangulation are left out by spade;
+    // their segments attach to the vertex kept at their position.
     let merged = vertices.len() - cdt.num_vertices();
-    let mut cross_edges: Vec<(u32, u32)> = Vec::new();
+    let mut handle: Vec<Option<FixedVertexHandle>> = vec![None; vertices.len()];
+    for v in cdt.vertices() {
+        handle[v.data().id as usize] = Some(v.fix());
+    }
+    if merged > 0 {
+        for (k, h) in handle.iter_mut().enumerate() {
+            if h.is_none() {
+                let v = vertices[k];
+                let p = lines[v.line as usize][v.index as usize];
+                *h = cdt
+                    .locate_vertex(spade::Point2::new(p.x, p.y))
+                    .map(|v| v.fix());
+            }
+        }
+    }
+    // Segments already in the triangulation become constraints first, so that inserting a
+    // missing one never flips a present one away (it is skipped instead, as in spade's
+    // constrained bulk load).
+    let mut missing = Vec::new();
+    for (l, line) in lines.iter().enumerate() {
+        for k in 0..line.len().saturating_sub(1) {
+            if (line[k + 1] - line[k]).norm() <= merge_tolerance.max(0.0) {
+                continue;
+            }
+            let (Some(a), Some(b)) = (handle[offsets[l] + k], handle[offsets[l] + k + 1]) else {
+                continue;
+            };
+            if a == b {
+                continue;
+            }
+            if cdt.get_edge_from_neighbors(a, b).is_some() {
+                cdt.try_add_constraint(a, b);
+            } else {
+                missing.push((a, b));
+            }
+        }
+    }
+    let mut skipped = 0;
+    for (a, b) in missing {
+        if cdt.try_add_constraint(a, b).is_empty() {
+            skipped += 1;
+        }
+    }
+    let mut cross_edges: Vec<(u32, u32)> = Vec::with_capacity(2 * vertices.len());
     for e in cdt.undirected_edges() {
         if cdt.is_constraint_edge(e.fix()) {
             continue;
@@ -146,67 +186,10 @@ fn spade_input(lines: &[Vec<Point>], vertices: &[VertexRef]) -> Result<Vec<Vtx>,
     Ok(input)
 }
 
-/// Streamline segments as constraints (flat vertex pairs), loaded in bulk (much faster than
-/// one by one); those not longer than `merge_tolerance` are left out. spade skips, and we
-/// count, those that would cross an existing constraint.
-fn constraint_edges(
-    lines: &[Vec<Point>],
-    offsets: &[usize],
-    merge_tolerance: f64,
-) -> Vec<[usize; 2]> {
-    let mut edges = Vec::with_capacity(offsets.last().copied().unwrap_or(0));
-    for (l, line) in lines.iter().enumerate() {
-        for k in 0..line.len().saturating_sub(1) {
-            if (line[k + 1] - line[k]).norm() > merge_tolerance.max(0.0) {
-                edges.push([offsets[l] + k, offsets[l] + k + 1]);
-            }
-        }
-    }
-    edges
-}
-
-/// The cross edges of the plain Delaunay triangulation, when that already holds every
-/// streamline segment and merges no vertex: it then is the constrained triangulation (whose
-/// constraints are all Delaunay edges already), at a third less cost. The usual case, as the
-/// vertices along a line are closer than the lines are apart. `None` otherwise.
-fn delaunay_shortcut(
-    input: &[Vtx],
-    vertices: &[VertexRef],
-    offsets: &[usize],
-    lines: &[Vec<Point>],
-    merge_tolerance: f64,
-) -> Option<Vec<(u32, u32)>> {
-    let dt = spade::DelaunayTriangulation::<Vtx>::bulk_load(input.to_vec()).ok()?;
-    if dt.num_vertices() != vertices.len() {
-        return None;
-    }
-    // present[k]: the segment from flat vertex k to k + 1 (same line) is a Delaunay edge.
-    let mut present = vec![false; vertices.len()];
-    let mut cross = Vec::with_capacity(2 * vertices.len());
-    for e in dt.undirected_edges() {
-        let [a, b] = e.vertices();
-        let (a, b) = (a.data().id.min(b.data().id), a.data().id.max(b.data().id));
-        if vertices[a as usize].line != vertices[b as usize].line {
-            cross.push((a, b));
-        } else if b == a + 1 {
-            present[a as usize] = true;
-        }
-    }
-    for (l, line) in lines.iter().enumerate() {
-        for k in 1..line.len() {
-            if !present[offsets[l] + k - 1] && (line[k] - line[k - 1]).norm() > merge_tolerance {
-                return None;
-            }
-        }
-    }
-    cross.sort_unstable();
-    Some(cross)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geom::pt;
+    use crate::geom::{pt, segment_intersection};
 
     #[test]
     fn a_non_finite_vertex_is_named_by_line_and_index() {
@@ -245,10 +228,34 @@ mod tests {
         assert!(t.cross_edges.len() >= 2 * 20);
     }
 
+    /// The cross edges of spade's constrained bulk load of `lines`, every segment a
+    /// constraint: what [`triangulate_lines`] must give.
+    fn bulk_cdt_cross_edges(lines: &[Vec<Point>]) -> Vec<(u32, u32)> {
+        let (vertices, _) = flat_vertices(lines);
+        let input = spade_input(lines, &vertices).unwrap();
+        let mut edges = Vec::new();
+        for k in 0..vertices.len().saturating_sub(1) {
+            if vertices[k].line == vertices[k + 1].line {
+                edges.push([k, k + 1]);
+            }
+        }
+        let cdt = ConstrainedDelaunayTriangulation::<Vtx>::bulk_load_cdt(input, edges).unwrap();
+        let mut cross: Vec<(u32, u32)> = cdt
+            .undirected_edges()
+            .filter(|e| !cdt.is_constraint_edge(e.fix()))
+            .map(|e| {
+                let [a, b] = e.vertices();
+                (a.data().id.min(b.data().id), a.data().id.max(b.data().id))
+            })
+            .filter(|&(a, b)| vertices[a as usize].line != vertices[b as usize].line)
+            .collect();
+        cross.sort_unstable();
+        cross
+    }
+
     #[test]
-    fn shortcut_equals_the_constrained_triangulation() {
-        // Lines close along, far across: the shortcut applies; it must give the same edges
-        // as the constrained bulk load.
+    fn equals_the_constrained_bulk_load() {
+        // Lines close along, far across: every segment is a Delaunay edge already.
         let lines: Vec<Vec<Point>> = (0..5)
             .map(|k| {
                 (0..30)
@@ -256,32 +263,41 @@ mod tests {
                     .collect()
             })
             .collect();
-        let fast = triangulate_lines(&lines, 1e-9).unwrap();
-        let mut input = Vec::new();
-        let mut edges = Vec::new();
-        for (l, line) in lines.iter().enumerate() {
-            for (k, p) in line.iter().enumerate() {
-                input.push(Vtx {
-                    p: spade::Point2::new(p.x, p.y),
-                    id: (l * 30 + k) as u32,
-                });
-                if k + 1 < line.len() {
-                    edges.push([l * 30 + k, l * 30 + k + 1]);
+        let t = triangulate_lines(&lines, 1e-9).unwrap();
+        assert_eq!(t.cross_edges, bulk_cdt_cross_edges(&lines));
+        // Long segments between close lines are no Delaunay edges and must be inserted; a
+        // wavy line beside a straight one leaves some segments out of the plain
+        // triangulation too.
+        let lines = vec![
+            vec![pt(0.0, 0.0), pt(10.0, 0.0)],
+            (0..11).map(|i| pt(i as f64, 0.3)).collect(),
+            (0..41)
+                .map(|i| pt(i as f64 * 0.25, 0.9 + 0.2 * (i as f64 * 0.7).sin()))
+                .collect(),
+            vec![pt(-1.0, 1.5), pt(4.0, 1.4), pt(11.0, 1.6)],
+        ];
+        let t = triangulate_lines(&lines, 1e-9).unwrap();
+        assert_eq!(t.skipped_constraints, 0);
+        assert_eq!(t.cross_edges, bulk_cdt_cross_edges(&lines));
+        // No cross edge crosses a segment: here each segment's own cross edges would.
+        for &(a, b) in &t.cross_edges {
+            let (va, vb) = (t.vertices[a as usize], t.vertices[b as usize]);
+            let (pa, pb) = (
+                lines[va.line as usize][va.index as usize],
+                lines[vb.line as usize][vb.index as usize],
+            );
+            for line in &lines {
+                for s in line.windows(2) {
+                    if let Some((u, v)) = segment_intersection(pa, pb, s[0], s[1]) {
+                        let inside = |x: f64| x > 1e-9 && x < 1.0 - 1e-9;
+                        assert!(
+                            !(inside(u) && inside(v)),
+                            "cross edge {a}-{b} crosses a line"
+                        );
+                    }
                 }
             }
         }
-        let cdt = ConstrainedDelaunayTriangulation::<Vtx>::bulk_load_cdt(input, edges).unwrap();
-        let mut slow: Vec<(u32, u32)> = cdt
-            .undirected_edges()
-            .filter(|e| !cdt.is_constraint_edge(e.fix()))
-            .map(|e| {
-                let [a, b] = e.vertices();
-                (a.data().id.min(b.data().id), a.data().id.max(b.data().id))
-            })
-            .filter(|&(a, b)| a / 30 != b / 30)
-            .collect();
-        slow.sort_unstable();
-        assert_eq!(fast.cross_edges, slow);
     }
 
     #[test]

@@ -190,31 +190,6 @@ fn long_connectors_are_cut() {
 }
 
 #[test]
-fn the_delaunay_shortcut_equals_the_constrained_triangulation() {
-    // Parallel lines: every segment is a Delaunay edge, the shortcut applies.
-    let lines: Vec<Vec<Point>> = (0..5)
-        .map(|k| {
-            (0..20)
-                .map(|i| pt(i as f64 * 0.4, k as f64 * 0.5 + 0.03 * (i as f64).sin()))
-                .collect()
-        })
-        .collect();
-    assert_eq!(
-        triangulate_lines(&lines, 1e-6).unwrap(),
-        triangulate_lines(&lines, 1e-6).unwrap()
-    );
-    // Long segments between close lines are not Delaunay edges: the fallback.
-    let lines = vec![
-        vec![pt(0.0, 0.0), pt(10.0, 0.0)],
-        (0..11).map(|i| pt(i as f64, 0.3)).collect(),
-    ];
-    assert_eq!(
-        triangulate_lines(&lines, 1e-6).unwrap(),
-        triangulate_lines(&lines, 1e-6).unwrap()
-    );
-}
-
-#[test]
 fn entry_and_mismatch() {
     let region = square(10.0);
     let lines = vec![

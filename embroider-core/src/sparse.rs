@@ -32,6 +32,14 @@ impl SymmetricBuilder {
         }
     }
 
+    /// An empty `n x n` matrix with room for `entries` `add` calls.
+    pub fn with_capacity(n: usize, entries: usize) -> SymmetricBuilder {
+        SymmetricBuilder {
+            n,
+            entries: Vec::with_capacity(entries),
+        }
+    }
+
     /// The dimension.
     pub fn dim(&self) -> usize {
         self.n

@@ -263,7 +263,7 @@ impl Regularizer {
         // The factorisation and the unmoved lines' energy, which needs none of it, on two
         // threads.
         let (factored, rest_terms) = rayon::join(
-            || factor(&raw, &term_of_entry, &coords, &params.weights),
+            || factor(raw, &term_of_entry, &coords, &params.weights),
             || weighed(&params.weights, model.terms(&model.flat)),
         );
         let (solver, term_values) = factored?;
@@ -289,6 +289,13 @@ impl Regularizer {
     /// The triangulation of the resampled lines.
     pub fn triangulation(&self) -> &LineTriangulation {
         &self.model.tri
+    }
+
+    /// The triangulation of the resampled lines, the rest of the regulariser dropped (its
+    /// factor above all): for a join of the regularised lines, which have the same
+    /// vertices.
+    pub fn into_triangulation(self) -> LineTriangulation {
+        self.model.tri
     }
 
     /// The density edges `D` kept.
@@ -395,7 +402,7 @@ impl Regularizer {
 /// solver's stored entries, and the first factorisation the same weighted sum as a slider
 /// move (no weighted copy of the assembled triplets).
 fn factor(
-    raw: &SymmetricBuilder,
+    raw: SymmetricBuilder,
     term_of_entry: &[u8],
     coords: &[Point],
     weights: &Weights,
@@ -403,8 +410,8 @@ fn factor(
     // Nested dissection on the vertex positions rather than faer's AMD: measured, it
     // leaves more fill at 20k vertices but less work from 80k on, and its balanced
     // elimination tree is what lets the numeric phase use both cores (docs/benchmarks.md).
-    let order = nested_dissection(coords, &adjacency(raw));
-    let mut solver = SpdSolver::analyse(raw, Some(&order))?;
+    let order = nested_dissection(coords, &adjacency(&raw));
+    let mut solver = SpdSolver::analyse(&raw, Some(&order))?;
     let slots = solver.slots();
     let mut term_values: [Vec<f64>; 4] = Default::default();
     for tv in term_values.iter_mut() {
@@ -413,6 +420,8 @@ fn factor(
     for (k, v) in raw.values().enumerate() {
         term_values[term_of_entry[k] as usize][slots[k]] += v;
     }
+    // The triplets are summed into the terms: gone before the factor is (issue 17).
+    drop(raw);
     solver.refactor_values(&weighted_sum(weights, &term_values))?;
     Ok((solver, term_values))
 }

@@ -72,6 +72,12 @@ impl Model {
             region: region.clone(),
         };
         model.build_rows(params.thread_width_mm, params.spacing());
+        // Held until the regulariser goes: without the growth slack (a fifth of the
+        // layer's peak at 400 mm, issue 17).
+        model.coeffs.shrink_to_fit();
+        for rows in &mut model.rows {
+            rows.shrink_to_fit();
+        }
         model
     }
 
@@ -137,8 +143,16 @@ impl Model {
 
     /// The unweighted normal equations, term by term, and the term of each entry.
     pub(super) fn assemble(&mut self) -> (SymmetricBuilder, Vec<u8>) {
-        let mut raw = SymmetricBuilder::new(self.n_unknowns);
-        let mut term_of_entry = Vec::new();
+        // A row of `m` coefficients adds `m (m + 1) / 2` entries: reserved exactly, as the
+        // doubling growth left up to half of the largest allocation of the layer unused.
+        let entries: usize = self
+            .rows
+            .iter()
+            .flatten()
+            .map(|r| r.len as usize * (r.len as usize + 1) / 2)
+            .sum();
+        let mut raw = SymmetricBuilder::with_capacity(self.n_unknowns, entries);
+        let mut term_of_entry = Vec::with_capacity(entries);
         let mut g: Vec<(usize, f64)> = Vec::with_capacity(8);
         for term in 0..4 {
             let mut rhs = vec![0.0; self.n_unknowns];
@@ -221,6 +235,7 @@ where
             vperp: vp,
         });
     }
+    density_edges.shrink_to_fit();
     density_edges
 }
 

@@ -6,13 +6,15 @@ use std::time::Instant;
 
 use embroider_color::{Color, Prediction, RegionLook, RgbImage, ThreadColor as _};
 use embroider_core::{
-    DensityField, DirectionField, EngineParams, Point, Region, RegularizeParams, Regularizer,
-    Rotated, SingularParams, SingularPoint, Weights, singular_points, streamlines,
+    DensityField, DirectionField, EngineParams, LineTriangulation, Point, Region, RegularizeParams,
+    Regularizer, Rotated, SingularParams, SingularPoint, Weights, singular_points, streamlines,
 };
 use embroider_fields::{DesignRegion, PixelTransform, RasterDensity, StrokeField};
 use rayon::prelude::*;
 
-use embroider_stitch::{JoinEdgeKind, JoinParams, JoinedPath, join_lines, plan_stitches};
+use embroider_stitch::{
+    JoinEdgeKind, JoinParams, JoinedPath, join_lines, join_lines_with, plan_stitches,
+};
 
 use crate::metrics::{
     LayerReport, LayerTimings, StitchHistogram, density_error, direction_error_runs,
@@ -149,26 +151,6 @@ where
                 source_name: src.to_owned(),
             })
         })
-    })
-}
-
-/// Colours, field and background layer of one region; errors are prefixed with the
-/// stage. With `keep`, the background keeps its regulariser ([`LayerWork::kept`]).
-pub(crate) fn prepare_region(
-    r: &DesignRegion,
-    image: &RgbImage,
-    transform: &PixelTransform,
-    params: &PipelineParams,
-    keep: bool,
-) -> Result<RegionPrep, RegionError> {
-    let (look, look_ms) = region_look(r, image, transform, params)?;
-    let (field, field_info, background) = field_and_background(r, params, keep)?;
-    Ok(RegionPrep {
-        look,
-        field,
-        background,
-        look_ms,
-        field_info,
     })
 }
 
@@ -392,8 +374,22 @@ where
     report.density_error = density_error(&solved.lines, kept.regularizer.density_edges());
     report.timings.regularize_ms = ms(t);
     solved.lines.extend(kept.dots.iter().cloned());
-    *work =
-        finish_layer(region, &solved.lines, dir, den, None, params, name, report).map_err(wrap)?;
+    let tri = kept
+        .dots
+        .is_empty()
+        .then(|| kept.regularizer.triangulation());
+    *work = finish_layer(
+        region,
+        &solved.lines,
+        tri,
+        dir,
+        den,
+        None,
+        params,
+        name,
+        report,
+    )
+    .map_err(wrap)?;
     work.kept = Some(kept);
     Ok(true)
 }
@@ -523,23 +519,50 @@ where
     drop(lines);
     let mut solved = regularizer.solve();
     report.density_error = density_error(&solved.lines, regularizer.density_edges());
+    let dotted = !area.dots.is_empty();
     solved.lines.extend(area.dots.iter().cloned());
-    let kept = traced.map(|traced| KeptLayer {
-        regularizer,
-        dots: area.dots,
-        traced,
-    });
+    // Unless kept for the slider, the regulariser goes before the join but for its
+    // triangulation: held through the join, its factor set the peak memory (issue 17).
+    let (kept, own_tri) = match traced {
+        Some(traced) => (
+            Some(KeptLayer {
+                regularizer,
+                dots: area.dots,
+                traced,
+            }),
+            None,
+        ),
+        None => (None, Some(regularizer.into_triangulation())),
+    };
     report.timings.regularize_ms = ms(t);
-    let mut work = finish_layer(region, &solved.lines, dir, den, entry, params, name, report)?;
+    let tri = match (&kept, &own_tri) {
+        _ if dotted => None,
+        (Some(k), _) => Some(k.regularizer.triangulation()),
+        (None, tri) => tri.as_ref(),
+    };
+    let mut work = finish_layer(
+        region,
+        &solved.lines,
+        tri,
+        dir,
+        den,
+        entry,
+        params,
+        name,
+        report,
+    )?;
+    drop(own_tri);
     work.kept = kept;
     Ok(work)
 }
 
-/// Join -> plan for a layer's regularised lines, and the report's figures of both.
+/// Join -> plan for a layer's regularised lines, and the report's figures of both. `tri`,
+/// when given, is the regulariser's triangulation of the same vertices at rest.
 #[allow(clippy::too_many_arguments)]
 fn finish_layer<V, A>(
     region: &Region,
     lines: &[Vec<Point>],
+    tri: Option<&LineTriangulation>,
     dir: &V,
     den: &A,
     entry: Option<Point>,
@@ -552,7 +575,7 @@ where
     A: DensityField + ?Sized,
 {
     let t = Instant::now();
-    let joined = join_layer(region, lines, den, entry, params, name)?;
+    let joined = join_layer(region, lines, tri, den, entry, params, name)?;
     report.timings.join_ms = ms(t);
     report.record_join(&joined);
 
@@ -575,10 +598,15 @@ where
     })
 }
 
-/// Joins a layer's regularised lines into one path (paper section 4.1).
+/// Joins a layer's regularised lines into one path (paper section 4.1). With `tri` (the
+/// regulariser's triangulation of the same vertices before they moved), the connector
+/// candidates are its cross edges rather than those of a new triangulation: the regulariser
+/// moves a vertex by a fraction of the line spacing, so the neighbours across stay the same
+/// and a second triangulation cost a sixth of the layer (issue 17, docs/benchmarks.md).
 pub(crate) fn join_layer<A: DensityField + ?Sized>(
     region: &Region,
     lines: &[Vec<Point>],
+    tri: Option<&LineTriangulation>,
     den: &A,
     entry: Option<Point>,
     params: &PipelineParams,
@@ -591,5 +619,8 @@ pub(crate) fn join_layer<A: DensityField + ?Sized>(
         // docs/stitching.md).
         .with_single_route(name == "foreground")
         .with_max_connector_mm(params.max_connector_mm);
-    Ok(join_lines(region, lines, den, &join)?)
+    Ok(match tri {
+        Some(tri) => join_lines_with(region, lines, tri, den, &join)?,
+        None => join_lines(region, lines, den, &join)?,
+    })
 }

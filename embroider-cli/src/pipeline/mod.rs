@@ -28,8 +28,8 @@ use rayon::prelude::*;
 
 use embroider_stitch::{Design, LayerParams, PlanParams};
 
-use crate::Error;
 use crate::metrics::{Report, Timings};
+use crate::{Error, RegionError};
 
 mod assemble;
 pub(crate) mod region;
@@ -37,7 +37,9 @@ mod report;
 mod singular;
 
 use assemble::{assemble, sewing_order};
-use region::{RegionPrep, RegionWork, foreground_work, prepare_region, run_regions};
+use region::{
+    RegionPrep, RegionWork, field_and_background, foreground_work, region_look, run_regions,
+};
 use report::build_report;
 pub(crate) use report::design_warnings;
 
@@ -390,16 +392,16 @@ pub(crate) fn run(
         regions: design.regions.len(),
     });
 
-    // Phase 1: colours, field and background layer of every region, in parallel.
+    // Phase 1: colours, field and background layer of every region, in parallel; phase 2,
+    // the threads for all regions jointly by their predicted look, alongside the
+    // backgrounds (which do not depend on them).
     let t = Instant::now();
-    let prep = prepare_regions(design, &inputs.image, params, &src, keep)?;
+    let (prep, assignment) = prepare_regions(design, &inputs.image, params, &src, keep, |looks| {
+        let t = Instant::now();
+        design_threads(looks, inputs.catalogue.as_ref(), params, &src).map(|a| (a, ms(t)))
+    })?;
+    let (assignment, threads_ms) = assignment?;
     let prep_ms = ms(t);
-
-    // Phase 2: threads for all regions jointly, by their predicted look.
-    let t = Instant::now();
-    let looks: Vec<&RegionLook> = prep.iter().map(|p| &p.look).collect();
-    let assignment = design_threads(&looks, inputs.catalogue.as_ref(), params, &src)?;
-    let threads_ms = ms(t);
     progress(Progress::ThreadsChosen {
         threads: assignment.threads.len(),
     });
@@ -530,29 +532,56 @@ pub(crate) fn check_work(
 }
 
 /// Phase 1 of [`convert`]: colours, field and background layer of every region, in
-/// parallel; the first failing region (in label order) is the error.
-fn prepare_regions(
+/// parallel, and `threads` run on the regions' looks alongside the fields and backgrounds
+/// (at 100 mm the thread choice took as long as all backgrounds, issue 17). The first
+/// failing region (in label order, its look before its field) is the error; `threads` runs
+/// only when every look succeeded.
+fn prepare_regions<T: Send>(
     design: &LabelmeDesign,
     image: &RgbImage,
     params: &PipelineParams,
     src: &str,
     keep: bool,
-) -> Result<Vec<RegionPrep>, Error> {
-    design
+    threads: impl FnOnce(&[&RegionLook]) -> T + Send,
+) -> Result<(Vec<RegionPrep>, T), Error> {
+    let looks: Vec<Result<(RegionLook, f64), RegionError>> = design
         .regions
         .par_iter()
-        .map(|r| {
-            prepare_region(r, image, &design.transform, params, keep).map_err(|source| {
-                Error::Region {
-                    source_name: src.to_owned(),
-                    label: r.label.clone(),
-                    source: Box::new(source),
-                }
-            })
-        })
-        .collect::<Vec<Result<RegionPrep, Error>>>()
-        .into_iter()
-        .collect()
+        .map(|r| region_look(r, image, &design.transform, params))
+        .collect();
+    let ok_looks: Option<Vec<&RegionLook>> = looks
+        .iter()
+        .map(|l| l.as_ref().ok().map(|(look, _)| look))
+        .collect();
+    let (chosen, fields) = rayon::join(
+        || ok_looks.map(|looks| threads(&looks)),
+        || {
+            design
+                .regions
+                .par_iter()
+                .map(|r| field_and_background(r, params, keep))
+                .collect::<Vec<_>>()
+        },
+    );
+    let mut prep = Vec::with_capacity(looks.len());
+    for ((r, look), field) in design.regions.iter().zip(looks).zip(fields) {
+        let region_error = |source| Error::Region {
+            source_name: src.to_owned(),
+            label: r.label.clone(),
+            source: Box::new(source),
+        };
+        let (look, look_ms) = look.map_err(region_error)?;
+        let (field, field_info, background) = field.map_err(region_error)?;
+        prep.push(RegionPrep {
+            look,
+            field,
+            background,
+            look_ms,
+            field_info,
+        });
+    }
+    let chosen = chosen.expect("every look succeeded, so the threads were chosen");
+    Ok((prep, chosen))
 }
 
 /// Phase 2 of [`convert`]: the threads of all regions chosen jointly by their predicted look,

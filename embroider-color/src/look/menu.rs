@@ -132,8 +132,10 @@ impl RegionLook {
             if k == fixed || k == current {
                 continue;
             }
-            let e = self.refine.pair_error(f, c);
-            if e < best.0 {
+            // Exact pruning: a candidate whose partial error passes the best cannot win.
+            if let Some(e) = self.refine.pair_error_within(f, c, best.0)
+                && e < best.0
+            {
                 best = (e, k);
             }
         }

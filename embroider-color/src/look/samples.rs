@@ -149,22 +149,27 @@ impl Samples {
         f: &[f64; 3],
         mut out: impl FnMut(usize, f64, f64),
     ) {
-        let d = sub3(f, b);
-        let dd = dot3(&d, &d);
-        let mix = |t: f64| lab([b[0] + t * d[0], b[1] + t * d[1], b[2] + t * d[2]]);
+        let mix = Mix::new(b, f);
         for (k, c) in self.lin.iter().enumerate() {
-            let t = coverage(c, b, &d, dd);
-            let e = if self.noise > 0.0 && t > 0.0 && t < 1.0 {
-                // The sewn coverage misses `t` by about `noise` (most where the lines are
-                // half the cloth, none at 0 and 1): the mean error at `t -+ delta`.
-                let delta = self.noise * 2.0 * (t * (1.0 - t)).sqrt();
-                0.5 * (ciede2000(&self.lab[k], &mix((t - delta).max(0.0)))
-                    + ciede2000(&self.lab[k], &mix((t + delta).min(1.0))))
-            } else {
-                ciede2000(&self.lab[k], &mix(t))
-            };
+            let (t, e) = self.sample_error(k, c, &mix);
             out(k, t, e);
         }
+    }
+
+    /// The coverage of sample `k` (linear light `c`) under `mix`, and its error.
+    #[inline]
+    fn sample_error(&self, k: usize, c: &[f64; 3], mix: &Mix) -> (f64, f64) {
+        let t = coverage(c, &mix.b, &mix.d, mix.dd);
+        let e = if self.noise > 0.0 && t > 0.0 && t < 1.0 {
+            // The sewn coverage misses `t` by about `noise` (most where the lines are
+            // half the cloth, none at 0 and 1): the mean error at `t -+ delta`.
+            let delta = self.noise * 2.0 * (t * (1.0 - t)).sqrt();
+            0.5 * (ciede2000(&self.lab[k], &mix.lab((t - delta).max(0.0)))
+                + ciede2000(&self.lab[k], &mix.lab((t + delta).min(1.0))))
+        } else {
+            ciede2000(&self.lab[k], &mix.lab(t))
+        };
+        (t, e)
     }
 
     /// Mean predicted error of a pair (symmetric in `b` and `f`).
@@ -172,6 +177,48 @@ impl Samples {
         let mut e = 0.0;
         self.each_pair_error(b, f, |k, _, d| e += self.w[k] * d);
         e
+    }
+
+    /// [`Samples::pair_error`] when it is at most `bound`, else `None`, found as soon as
+    /// the partial sum passes `bound`: its terms are not negative, so a partial sum never
+    /// exceeds the whole (in floating point too), and the value returned is bit for bit
+    /// the one `pair_error` gives. The search over the whole palette for a thread's best
+    /// partner leaves most candidates after a few of its heaviest samples (issue 17).
+    pub(super) fn pair_error_within(&self, b: &[f64; 3], f: &[f64; 3], bound: f64) -> Option<f64> {
+        let mix = Mix::new(b, f);
+        let mut e = 0.0;
+        for (k, c) in self.lin.iter().enumerate() {
+            e += self.w[k] * self.sample_error(k, c, &mix).1;
+            if e > bound {
+                return None;
+            }
+        }
+        Some(e)
+    }
+}
+
+/// The blend `b + t (f - b)` of two threads in linear light.
+struct Mix {
+    b: [f64; 3],
+    d: [f64; 3],
+    dd: f64,
+}
+
+impl Mix {
+    fn new(b: &[f64; 3], f: &[f64; 3]) -> Mix {
+        let d = sub3(f, b);
+        Mix {
+            b: *b,
+            d,
+            dd: dot3(&d, &d),
+        }
+    }
+
+    /// CIE L\*a\*b\* of the blend at coverage `t`.
+    #[inline]
+    fn lab(&self, t: f64) -> [f64; 3] {
+        let (b, d) = (&self.b, &self.d);
+        lab([b[0] + t * d[0], b[1] + t * d[1], b[2] + t * d[2]])
     }
 }
 

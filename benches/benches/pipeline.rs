@@ -1,6 +1,7 @@
 //! End-to-end benches: the whole pipeline on the built-in demo design and, when the shared
 //! fixtures sit beside the checkout, on the feather at 99 mm (the issue's target: 4 formats
-//! and a preview within 1.0 s), with the four writers and the PNG preview.
+//! and a preview within 1.0 s), with the four writers and the PNG preview; the size series
+//! from 100 to 400 mm (issue 17).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use embroider_cli::{
@@ -102,5 +103,35 @@ fn live(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, pipeline, live);
+/// Issue 17: the feather (the demo where the shared fixtures are absent) at 100, 200, 300 and
+/// 400 mm, the DST alone at 100 mm; time per stitch should stay flat (the stitch counts and
+/// peak memory are in docs/benchmarks.md).
+fn sizes(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sizes");
+    g.sample_size(10);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../shared/fixtures/feather/feather.json");
+    let (name, doc) = match embroider_fields::LabelmeDocument::from_path(&path) {
+        Ok(doc) => ("feather", doc),
+        Err(_) => ("demo", demo_document().expect("the demo design builds")),
+    };
+    for mm in [100.0, 200.0, 300.0, 400.0] {
+        let params = PipelineParams::default().with_size_mm(mm);
+        g.bench_function(format!("{name}-{mm}mm/convert"), |b| {
+            b.iter(|| convert(black_box(&doc), &params, &mut |_| {}).unwrap())
+        });
+    }
+    let params = PipelineParams::default().with_size_mm(100.0);
+    g.bench_function(format!("{name}-100mm/convert+dst"), |b| {
+        b.iter(|| {
+            let out = convert(black_box(&doc), &params, &mut |_| {}).unwrap();
+            let mut buf = Vec::new();
+            Format::Dst.write(&out.design.centered(), &mut buf).unwrap();
+            black_box(buf)
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, pipeline, live, sizes);
 criterion_main!(benches);

@@ -5,7 +5,10 @@
 use crate::error::Error;
 use crate::geom::Point;
 use spade::handles::FixedVertexHandle;
-use spade::{ConstrainedDelaunayTriangulation, HasPosition, Triangulation as _};
+use spade::{
+    ConstrainedDelaunayTriangulation, HasPosition, Intersection, LineIntersectionIterator,
+    Triangulation as _,
+};
 
 /// A vertex of a streamline: line index and position along it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -64,8 +67,8 @@ impl HasPosition for Vtx {
 ///
 /// One triangulation, not two: the plain Delaunay triangulation of the vertices is built in
 /// bulk, the streamline segments already among its edges (nearly all: the vertices along a
-/// line are closer than the lines are apart) are marked as constraints by a lookup each, and
-/// only the others are inserted. The result is the constrained Delaunay triangulation
+/// line are closer than the lines are apart) are found in one pass over the edges, and only
+/// the others are inserted, each unless it crosses a segment. The result is the constrained Delaunay triangulation
 /// either way. Building the plain triangulation first and, when a segment was missing (at
 /// 400 mm always), the constrained one in bulk from scratch cost 2.5 times as much
 /// (issue 17, docs/benchmarks.md).
@@ -98,32 +101,46 @@ pub fn triangulate_lines(
             }
         }
     }
-    // Segments already in the triangulation become constraints first, so that inserting a
-    // missing one never flips a present one away (it is skipped instead, as in spade's
-    // constrained bulk load).
-    let mut missing = Vec::new();
-    for (l, line) in lines.iter().enumerate() {
-        for k in 0..line.len().saturating_sub(1) {
-            if (line[k + 1] - line[k]).norm() <= merge_tolerance.max(0.0) {
-                continue;
-            }
-            let (Some(a), Some(b)) = (handle[offsets[l] + k], handle[offsets[l] + k + 1]) else {
-                continue;
-            };
-            if a == b {
-                continue;
-            }
-            if cdt.get_edge_from_neighbors(a, b).is_some() {
-                cdt.try_add_constraint(a, b);
-            } else {
-                missing.push((a, b));
-            }
+    // present[k]: the segment from flat vertex k to k + 1 (same line) is an edge already;
+    // one pass over the edges, in memory order (a lookup per segment cost twice as much).
+    let mut present = vec![false; vertices.len()];
+    for e in cdt.undirected_edges() {
+        let [a, b] = e.vertices();
+        let (a, b) = (a.data().id.min(b.data().id), a.data().id.max(b.data().id));
+        if b == a + 1 && vertices[a as usize].line == vertices[b as usize].line {
+            present[a as usize] = true;
         }
     }
+    // A segment of a line, present or inserted: what a missing one must not cross.
+    let is_segment = |a: u32, b: u32| {
+        let (a, b) = (a.min(b), a.max(b));
+        b == a + 1 && vertices[a as usize].line == vertices[b as usize].line
+    };
     let mut skipped = 0;
-    for (a, b) in missing {
-        if cdt.try_add_constraint(a, b).is_empty() {
-            skipped += 1;
+    for (l, line) in lines.iter().enumerate() {
+        for k in 0..line.len().saturating_sub(1) {
+            let at = offsets[l] + k;
+            if present[at] || (line[k + 1] - line[k]).norm() <= merge_tolerance.max(0.0) {
+                continue;
+            }
+            let (Some(a), Some(b)) = (handle[at], handle[at + 1]) else {
+                continue;
+            };
+            if a == b || cdt.get_edge_from_neighbors(a, b).is_some() {
+                continue;
+            }
+            // Skipped, as spade's constrained bulk load skips a constraint crossing one
+            // already in: here every segment counts, inserted or not.
+            let crosses = LineIntersectionIterator::new_from_handles(&cdt, a, b).any(|x| {
+                matches!(x, Intersection::EdgeIntersection(e)
+                if e.is_constraint_edge() || {
+                    let [p, q] = e.vertices();
+                    is_segment(p.data().id, q.data().id)
+                })
+            });
+            if crosses || cdt.try_add_constraint(a, b).is_empty() {
+                skipped += 1;
+            }
         }
     }
     let mut cross_edges: Vec<(u32, u32)> = Vec::with_capacity(2 * vertices.len());

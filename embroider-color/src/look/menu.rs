@@ -5,6 +5,9 @@ use super::cielab::ciede2000;
 use super::samples::{dot3, sub3};
 use super::{LookOption, Menu, PreparedPalette, RegionLook};
 
+/// The best pairs of the shortlist that go on to the fine samples.
+const SHORTLIST_FINALISTS: usize = 12;
+
 impl RegionLook {
     /// The best single threads and pairs of `palette` for this region.
     ///
@@ -75,27 +78,42 @@ impl RegionLook {
         (by_single, menu_singles)
     }
 
-    /// Every pair of the [shortlist](Self::shortlist) with its error on the search samples,
-    /// as `(error, i, j)` with `i < j`, best first, without repeats.
-    fn scored_shortlist(
+    /// The best [`SHORTLIST_FINALISTS`] pairs of the [shortlist](Self::shortlist) with their
+    /// error on the search samples, as `(error, i, j)` with `i < j`, best first (ties: the
+    /// smaller pair). Only these are used, so a pair is dropped as soon as its partial error
+    /// passes the last of them (exact, see [`super::samples::Samples::pair_error_within`]).
+    pub(super) fn scored_shortlist(
         &self,
         palette: &PreparedPalette,
         by_single: &[usize],
     ) -> Vec<(f64, usize, usize)> {
         let short = self.shortlist(palette, by_single);
-        let mut scored: Vec<(f64, usize, usize)> = Vec::new();
+        let order = |a: &(f64, usize, usize), b: &(f64, usize, usize)| {
+            a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2)))
+        };
+        let mut best: Vec<(f64, usize, usize)> = Vec::with_capacity(SHORTLIST_FINALISTS + 1);
         for (a, &i) in short.iter().enumerate() {
             for &j in &short[a + 1..] {
-                let e = self.search.pair_error(&palette.lin[i], &palette.lin[j]);
-                scored.push((e, i.min(j), i.max(j)));
+                let bound = match best.get(SHORTLIST_FINALISTS - 1) {
+                    Some(last) => last.0,
+                    None => f64::INFINITY,
+                };
+                let Some(e) =
+                    self.search
+                        .pair_error_within(&palette.lin[i], &palette.lin[j], bound)
+                else {
+                    continue;
+                };
+                let entry = (e, i.min(j), i.max(j));
+                let at = best.partition_point(|x| order(x, &entry).is_lt());
+                best.insert(at, entry);
+                best.truncate(SHORTLIST_FINALISTS);
             }
         }
-        scored.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
-        scored.dedup_by(|a, b| (a.1, a.2) == (b.1, b.2));
-        scored
+        best
     }
 
-    /// The pairs to score on the fine samples: the best 12 of `scored` and, by alternating
+    /// The pairs to score on the fine samples: the best of `scored` and, by alternating
     /// refinement over the whole palette, the best partner of one thread, then of the
     /// other, from each of the best 3, until neither changes (4 rounds at most). Sorted,
     /// without repeats.
@@ -104,8 +122,11 @@ impl RegionLook {
         palette: &PreparedPalette,
         scored: &[(f64, usize, usize)],
     ) -> Vec<(usize, usize)> {
-        let mut finalists: Vec<(usize, usize)> =
-            scored.iter().take(12).map(|s| (s.1, s.2)).collect();
+        let mut finalists: Vec<(usize, usize)> = scored
+            .iter()
+            .take(SHORTLIST_FINALISTS)
+            .map(|s| (s.1, s.2))
+            .collect();
         for &(_, i0, j0) in scored.iter().take(3) {
             let (mut i, mut j) = (i0, j0);
             for _ in 0..4 {
@@ -143,7 +164,7 @@ impl RegionLook {
     }
 
     /// The shortlist of [`RegionLook::menu`], sorted and without repeats.
-    fn shortlist(&self, palette: &PreparedPalette, by_single: &[usize]) -> Vec<usize> {
+    pub(super) fn shortlist(&self, palette: &PreparedPalette, by_single: &[usize]) -> Vec<usize> {
         let budget = self.params.shortlist;
         let mut out: Vec<usize> = by_single.iter().take(budget / 4).copied().collect();
         let s = &self.search;

@@ -176,3 +176,45 @@ fn masked_blur_keeps_flat_colours_and_stays_inside() {
     );
     assert_eq!(look.fine.len(), 1);
 }
+
+#[test]
+fn pruned_pair_errors_are_the_full_ones() {
+    // `pair_error_within` is `pair_error` bit for bit, or `None` when that is above the
+    // bound; the pruned shortlist is the best of the full one, in the same order.
+    let cat = Catalogue::brother_pec();
+    let pal = PreparedPalette::new(&cat);
+    let (img, _) = blend([230, 170, 190], [60, 40, 120], 64, 24);
+    let look = RegionLook::new(
+        &img,
+        &square(0.0, 0.0, 64.0, 24.0),
+        &ToneParams::default(),
+        &LookParams::default(),
+    )
+    .unwrap();
+    let f = &pal.lin[3];
+    let mut cut = 0;
+    for c in &pal.lin {
+        let full = look.refine.pair_error(f, c);
+        for bound in [0.0, 2.0, 5.0, 10.0, f64::INFINITY] {
+            match look.refine.pair_error_within(f, c, bound) {
+                Some(e) => assert_eq!(e.to_bits(), full.to_bits()),
+                None => {
+                    assert!(full > bound);
+                    cut += 1;
+                }
+            }
+        }
+    }
+    assert!(cut > 0);
+    let by_single: Vec<usize> = (0..pal.len()).collect();
+    let short = look.shortlist(&pal, &by_single);
+    let mut all: Vec<(f64, usize, usize)> = Vec::new();
+    for (a, &i) in short.iter().enumerate() {
+        for &j in &short[a + 1..] {
+            all.push((look.search.pair_error(&pal.lin[i], &pal.lin[j]), i, j));
+        }
+    }
+    all.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    all.truncate(12);
+    assert_eq!(look.scored_shortlist(&pal, &by_single), all);
+}

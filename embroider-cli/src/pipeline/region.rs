@@ -514,7 +514,8 @@ where
     let traced = keep.then(|| report.clone());
     let reg_params = RegularizeParams::DEFAULT
         .with_thread_width_mm(b)
-        .with_weights(Weights::from_trade_off(params.trade_off));
+        .with_weights(Weights::from_trade_off(params.trade_off))
+        .with_slider(keep);
     let regularizer = Regularizer::new(region, &lines, dir, den, &reg_params)?;
     drop(lines);
     let mut solved = regularizer.solve();

@@ -129,6 +129,11 @@ pub struct RegularizeParams {
     /// factorisation by about 5x (docs/benchmarks.md), and moves the optimum by far less
     /// than a thread width (tested). Default: true.
     pub across_only: bool,
+    /// Keep what a slider move ([`Regularizer::set_weights`]) needs: the normal equations
+    /// term by term, four values per stored entry. Without, the regulariser holds only
+    /// their weighted sum while it factors (22 MB less per 140,000 unknowns) and refuses
+    /// `set_weights`. Default: true ([`regularize`], one solve, goes without).
+    pub slider: bool,
 }
 
 impl Default for RegularizeParams {
@@ -145,6 +150,7 @@ crate::setters!(RegularizeParams {
     with_max_gap => max_gap: f64,
     with_min_across => min_across: f64,
     with_across_only => across_only: bool,
+    with_slider => slider: bool,
 });
 
 impl RegularizeParams {
@@ -157,6 +163,7 @@ impl RegularizeParams {
         max_gap: 3.0,
         min_across: std::f64::consts::FRAC_1_SQRT_2,
         across_only: true,
+        slider: true,
     };
 
     /// Rejects NaN, zero and negative values.
@@ -263,7 +270,7 @@ impl Regularizer {
         // The factorisation and the unmoved lines' energy, which needs none of it, on two
         // threads.
         let (factored, rest_terms) = rayon::join(
-            || factor(raw, &term_of_entry, &coords, &params.weights),
+            || factor(raw, &term_of_entry, &coords, &params.weights, params.slider),
             || weighed(&params.weights, model.terms(&model.flat)),
         );
         let (solver, term_values) = factored?;
@@ -379,6 +386,11 @@ impl Regularizer {
     /// New weights, same sparsity: a numeric refactorisation only (the slider).
     pub fn set_weights(&mut self, weights: &Weights) -> Result<(), Error> {
         weights.validate()?;
+        if !self.model.params.slider {
+            return Err(Error::Solver {
+                reason: "this regulariser was built without the slider (RegularizeParams::slider)",
+            });
+        }
         self.solver
             .refactor_values(&weighted_sum(weights, &self.term_values))?;
         self.weights = *weights;
@@ -399,13 +411,15 @@ impl Regularizer {
 
 /// Symbolic phase on the pattern of `raw`, its unknowns ordered by nested dissection of
 /// their positions `coords`; the values summed per term (`term_of_entry`) over the
-/// solver's stored entries, and the first factorisation the same weighted sum as a slider
-/// move (no weighted copy of the assembled triplets).
+/// solver's stored entries (kept with `slider`, else dropped before the numeric phase), and
+/// the first factorisation the same weighted sum as a slider move (no weighted copy of the
+/// assembled triplets).
 fn factor(
     raw: SymmetricBuilder,
     term_of_entry: &[u8],
     coords: &[Point],
     weights: &Weights,
+    slider: bool,
 ) -> Result<(SpdSolver, [Vec<f64>; 4]), Error> {
     // Nested dissection on the vertex positions rather than faer's AMD: measured, it
     // leaves more fill at 20k vertices but less work from 80k on, and its balanced
@@ -422,7 +436,11 @@ fn factor(
     }
     // The triplets are summed into the terms: gone before the factor is (issue 17).
     drop(raw);
-    solver.refactor_values(&weighted_sum(weights, &term_values))?;
+    let weighted = weighted_sum(weights, &term_values);
+    if !slider {
+        term_values = Default::default();
+    }
+    solver.refactor_values(&weighted)?;
     Ok((solver, term_values))
 }
 
@@ -438,7 +456,8 @@ where
     V: DirectionField + ?Sized,
     A: DensityField + ?Sized,
 {
-    Ok(Regularizer::new(region, lines, direction, density, params)?.solve())
+    let params = params.clone().with_slider(false);
+    Ok(Regularizer::new(region, lines, direction, density, &params)?.solve())
 }
 
 #[cfg(test)]
@@ -487,5 +506,15 @@ mod tests {
         // Both gaps near 1 / alpha = 1 mm (the ends slide, so the trio may shift as a whole).
         assert!((at(1) - at(0) - 1.0).abs() < 0.05, "{}", at(1) - at(0));
         assert!((at(2) - at(1) - 1.0).abs() < 0.05, "{}", at(2) - at(1));
+        // Without the slider's terms: the same solve, bit for bit, and no slider move.
+        let params = RegularizeParams::default().with_slider(false);
+        let mut once = Regularizer::new(&r, &lines, &v, &a, &params).unwrap();
+        assert_eq!(once.solve(), out);
+        assert_eq!(
+            regularize(&r, &lines, &v, &a, &RegularizeParams::default()).unwrap(),
+            out
+        );
+        let e = once.set_weights(&Weights::from_trade_off(0.8)).unwrap_err();
+        assert!(e.to_string().contains("without the slider"), "{e}");
     }
 }

@@ -40,7 +40,7 @@ pub(super) struct Model {
     pub(super) dofs: Vec<Dof>,
     pub(super) n_unknowns: usize,
     coeffs: Vec<(u32, f64)>,
-    /// Rows per term: den, dir, stretch, reg.
+    /// Rows per term: den, dir, stretch, reg (until [`Model::assemble`] takes them).
     rows: [Vec<Row>; 4],
     pub(super) rhs: [Vec<f64>; 4],
     pub(super) region: Region,
@@ -72,8 +72,7 @@ impl Model {
             region: region.clone(),
         };
         model.build_rows(params.thread_width_mm, params.spacing());
-        // Held until the regulariser goes: without the growth slack (a fifth of the
-        // layer's peak at 400 mm, issue 17).
+        // Until the assembly: without the growth slack (issue 17).
         model.coeffs.shrink_to_fit();
         for rows in &mut model.rows {
             rows.shrink_to_fit();
@@ -141,12 +140,17 @@ impl Model {
         })
     }
 
-    /// The unweighted normal equations, term by term, and the term of each entry.
+    /// The unweighted normal equations, term by term, and the term of each entry. The rows
+    /// go with it: the energy is evaluated from the geometry ([`Model::terms`]), and held
+    /// through the factorisation they were a fifth of a layer's peak memory (issue 17).
     pub(super) fn assemble(&mut self) -> (SymmetricBuilder, Vec<u8>) {
+        let (rows, coeffs) = (
+            std::mem::take(&mut self.rows),
+            std::mem::take(&mut self.coeffs),
+        );
         // A row of `m` coefficients adds `m (m + 1) / 2` entries: reserved exactly, as the
         // doubling growth left up to half of the largest allocation of the layer unused.
-        let entries: usize = self
-            .rows
+        let entries: usize = rows
             .iter()
             .flatten()
             .map(|r| r.len as usize * (r.len as usize + 1) / 2)
@@ -154,13 +158,13 @@ impl Model {
         let mut raw = SymmetricBuilder::with_capacity(self.n_unknowns, entries);
         let mut term_of_entry = Vec::with_capacity(entries);
         let mut g: Vec<(usize, f64)> = Vec::with_capacity(8);
-        for term in 0..4 {
+        for (term, term_rows) in rows.iter().enumerate() {
             let mut rhs = vec![0.0; self.n_unknowns];
             let before = raw.entries_len();
-            for r in &self.rows[term] {
+            for r in term_rows {
                 g.clear();
                 g.extend(
-                    self.coeffs[r.start as usize..(r.start as usize + r.len as usize)]
+                    coeffs[r.start as usize..(r.start as usize + r.len as usize)]
                         .iter()
                         .map(|&(u, c)| (u as usize, c)),
                 );

@@ -68,8 +68,8 @@ impl HasPosition for Vtx {
 /// One triangulation, not two: the plain Delaunay triangulation of the vertices is built in
 /// bulk, the streamline segments already among its edges (nearly all: the vertices along a
 /// line are closer than the lines are apart) are found in one pass over the edges, and only
-/// the others are inserted, each unless it crosses a segment. The result is the constrained Delaunay triangulation
-/// either way. Building the plain triangulation first and, when a segment was missing (at
+/// the others are inserted, each unless it crosses a segment. The result is the constrained
+/// Delaunay triangulation either way. Building the plain triangulation first and, when a segment was missing (at
 /// 400 mm always), the constrained one in bulk from scratch cost 2.5 times as much
 /// (issue 17, docs/benchmarks.md).
 pub fn triangulate_lines(
@@ -101,21 +101,21 @@ pub fn triangulate_lines(
             }
         }
     }
-    // present[k]: the segment from flat vertex k to k + 1 (same line) is an edge already;
-    // one pass over the edges, in memory order (a lookup per segment cost twice as much).
-    let mut present = vec![false; vertices.len()];
-    for e in cdt.undirected_edges() {
-        let [a, b] = e.vertices();
-        let (a, b) = (a.data().id.min(b.data().id), a.data().id.max(b.data().id));
-        if b == a + 1 && vertices[a as usize].line == vertices[b as usize].line {
-            present[a as usize] = true;
-        }
-    }
-    // A segment of a line, present or inserted: what a missing one must not cross.
+    // Flat vertices `a` and `b` are neighbours on a line: their edge is a segment.
     let is_segment = |a: u32, b: u32| {
         let (a, b) = (a.min(b), a.max(b));
         b == a + 1 && vertices[a as usize].line == vertices[b as usize].line
     };
+    // present[k]: the segment from flat vertex k to k + 1 is an edge already; one pass over
+    // the edges, in memory order (a lookup per segment cost twice as much).
+    let mut present = vec![false; vertices.len()];
+    for e in cdt.undirected_edges() {
+        let [a, b] = e.vertices();
+        let (a, b) = (a.data().id, b.data().id);
+        if is_segment(a, b) {
+            present[a.min(b) as usize] = true;
+        }
+    }
     let mut skipped = 0;
     for (l, line) in lines.iter().enumerate() {
         for k in 0..line.len().saturating_sub(1) {
@@ -130,7 +130,8 @@ pub fn triangulate_lines(
                 continue;
             }
             // Skipped, as spade's constrained bulk load skips a constraint crossing one
-            // already in: here every segment counts, inserted or not.
+            // already in: here every segment counts (present or inserted), as a missing one
+            // must not flip a present one away.
             let crosses = LineIntersectionIterator::new_from_handles(&cdt, a, b).any(|x| {
                 matches!(x, Intersection::EdgeIntersection(e)
                 if e.is_constraint_edge() || {

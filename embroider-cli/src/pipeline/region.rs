@@ -47,6 +47,16 @@ pub(crate) struct KeptLayer {
     traced: LayerReport,
 }
 
+impl KeptLayer {
+    /// The regulariser's triangulation, for the join of its lines; none with dots, which it
+    /// never saw (the join triangulates afresh).
+    fn join_triangulation(&self) -> Option<&LineTriangulation> {
+        self.dots
+            .is_empty()
+            .then(|| self.regularizer.triangulation())
+    }
+}
+
 /// A region's background colour and foreground colour (none when it is flat).
 pub(crate) type Colors = (Color, Option<Color>);
 
@@ -374,10 +384,7 @@ where
     report.density_error = density_error(&solved.lines, kept.regularizer.density_edges());
     report.timings.regularize_ms = ms(t);
     solved.lines.extend(kept.dots.iter().cloned());
-    let tri = kept
-        .dots
-        .is_empty()
-        .then(|| kept.regularizer.triangulation());
+    let tri = kept.join_triangulation();
     *work = finish_layer(
         region,
         &solved.lines,
@@ -520,7 +527,6 @@ where
     drop(lines);
     let mut solved = regularizer.solve();
     report.density_error = density_error(&solved.lines, regularizer.density_edges());
-    let dotted = !area.dots.is_empty();
     solved.lines.extend(area.dots.iter().cloned());
     // Unless kept for the slider, the regulariser goes before the join but for its
     // triangulation: held through the join, its factor set the peak memory (issue 17).
@@ -533,14 +539,15 @@ where
             }),
             None,
         ),
-        None => (None, Some(regularizer.into_triangulation())),
+        None => {
+            let tri = regularizer.into_triangulation();
+            (None, area.dots.is_empty().then_some(tri))
+        }
     };
     report.timings.regularize_ms = ms(t);
-    let tri = match (&kept, &own_tri) {
-        _ if dotted => None,
-        (Some(k), _) => Some(k.regularizer.triangulation()),
-        (None, tri) => tri.as_ref(),
-    };
+    let tri = own_tri
+        .as_ref()
+        .or_else(|| kept.as_ref().and_then(KeptLayer::join_triangulation));
     let mut work = finish_layer(
         region,
         &solved.lines,
@@ -552,7 +559,6 @@ where
         name,
         report,
     )?;
-    drop(own_tri);
     work.kept = kept;
     Ok(work)
 }

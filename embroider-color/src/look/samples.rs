@@ -174,9 +174,8 @@ impl Samples {
 
     /// Mean predicted error of a pair (symmetric in `b` and `f`).
     pub(super) fn pair_error(&self, b: &[f64; 3], f: &[f64; 3]) -> f64 {
-        let mut e = 0.0;
-        self.each_pair_error(b, f, |k, _, d| e += self.w[k] * d);
-        e
+        self.pair_error_within(b, f, f64::INFINITY)
+            .expect("no finite sum exceeds infinity")
     }
 
     /// [`Samples::pair_error`] when it is at most `bound`, else `None`, found as soon as

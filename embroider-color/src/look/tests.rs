@@ -23,6 +23,18 @@ fn blend(c1: [u8; 3], c2: [u8; 3], w: u32, h: u32) -> (RgbImage, Vec<f64>) {
     (img, ts)
 }
 
+/// The look of a [`blend`] of `c1` and `c2` over a 64 x 24 px square, default settings.
+fn blend_look(c1: [u8; 3], c2: [u8; 3]) -> RegionLook {
+    let (img, _) = blend(c1, c2, 64, 24);
+    RegionLook::new(
+        &img,
+        &square(0.0, 0.0, 64.0, 24.0),
+        &ToneParams::default(),
+        &LookParams::default(),
+    )
+    .unwrap()
+}
+
 #[test]
 fn lab_and_ciede2000_match_palette() {
     let mut state = 7u64;
@@ -125,14 +137,7 @@ fn menu_finds_the_exhaustive_best_pair() {
     .into_iter()
     .enumerate()
     {
-        let (img, _) = blend(c1, c2, 64, 24);
-        let look = RegionLook::new(
-            &img,
-            &square(0.0, 0.0, 64.0, 24.0),
-            &ToneParams::default(),
-            &LookParams::default(),
-        )
-        .unwrap();
+        let look = blend_look(c1, c2);
         let menu = look.menu(&pal, 4);
         let best = menu.pairs[0];
         let mut exhaustive = f64::INFINITY;
@@ -183,18 +188,14 @@ fn pruned_pair_errors_are_the_full_ones() {
     // bound; the pruned shortlist is the best of the full one, in the same order.
     let cat = Catalogue::brother_pec();
     let pal = PreparedPalette::new(&cat);
-    let (img, _) = blend([230, 170, 190], [60, 40, 120], 64, 24);
-    let look = RegionLook::new(
-        &img,
-        &square(0.0, 0.0, 64.0, 24.0),
-        &ToneParams::default(),
-        &LookParams::default(),
-    )
-    .unwrap();
+    let look = blend_look([230, 170, 190], [60, 40, 120]);
     let f = &pal.lin[3];
     let mut cut = 0;
     for c in &pal.lin {
-        let full = look.refine.pair_error(f, c);
+        // The full sum, sample by sample in order, as `pair_error_within` adds it.
+        let mut full = 0.0;
+        look.refine
+            .each_pair_error(f, c, |k, _, e| full += look.refine.w[k] * e);
         for bound in [0.0, 2.0, 5.0, 10.0, f64::INFINITY] {
             match look.refine.pair_error_within(f, c, bound) {
                 Some(e) => assert_eq!(e.to_bits(), full.to_bits()),

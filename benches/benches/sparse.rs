@@ -62,7 +62,7 @@ fn solvers(c: &mut Criterion) {
         // symbolic analysis and stored values.
         let mut vals = vec![0.0; s.stored_len()];
         for (k, v) in a.values().enumerate() {
-            vals[s.slots()[k]] += v;
+            vals[s.slots()[k] as usize] += v;
         }
         g.bench_with_input(BenchmarkId::new("numeric-ours", n), &vals, |b, vals| {
             b.iter(|| s.refactor_values(black_box(vals)).unwrap())

@@ -337,7 +337,7 @@ mod tests {
         let mut f = FaerNumeric::analyse(&a).unwrap();
         let mut vals = vec![0.0; s.stored_len()];
         for (k, v) in a.values().enumerate() {
-            vals[s.slots()[k]] += v;
+            vals[s.slots()[k] as usize] += v;
         }
         assert_eq!(f.values(&a), vals);
         f.refactor_values(&vals).unwrap();

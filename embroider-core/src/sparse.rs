@@ -220,33 +220,39 @@ fn nodes_len_is_large(len: usize, n: usize) -> bool {
 /// by (col, row), duplicates summed; and for each builder entry its slot among the stored
 /// values. Two stable counting sorts (by row, then by column): linear in the entries, where
 /// a comparison sort of a million entries cost more than the numeric factorisation.
-fn lower_csc(matrix: &SymmetricBuilder) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+fn lower_csc(matrix: &SymmetricBuilder) -> (Vec<usize>, Vec<usize>, Vec<u32>) {
     let n = matrix.n;
     let entries = &matrix.entries;
-    let by_row: Csr<usize> = Csr::from_pairs(
+    // Entry numbers as u32 (checked by `SpdSolver::analyse`): the two sorts' buckets and
+    // the slots are the largest arrays of the analysis after the factor (issue 17).
+    let by_row: Csr<u32> = Csr::from_pairs(
         n,
         entries
             .iter()
             .enumerate()
-            .map(|(k, &(i, _, _))| (i as usize, k)),
+            .map(|(k, &(i, _, _))| (i as usize, k as u32)),
     );
-    let by_col: Csr<usize> = Csr::from_pairs(
+    let by_col: Csr<u32> = Csr::from_pairs(
         n,
-        by_row.values().iter().map(|&k| (entries[k].1 as usize, k)),
+        by_row
+            .values()
+            .iter()
+            .map(|&k| (entries[k as usize].1 as usize, k)),
     );
+    drop(by_row);
     // Duplicates are now next to each other: keep the first of each, and record where
     // every entry's value is summed.
-    let mut slot = vec![0usize; entries.len()];
+    let mut slot = vec![0u32; entries.len()];
     let mut last = None;
-    let mut stored = 0;
+    let mut stored = 0u32;
     let distinct = by_col.values().iter().filter_map(|&k| {
-        let (i, j, _) = entries[k];
+        let (i, j, _) = entries[k as usize];
         let first = last != Some((i, j));
         if first {
             last = Some((i, j));
             stored += 1;
         }
-        slot[k] = stored - 1;
+        slot[k as usize] = stored - 1;
         first.then_some((j as usize, i as usize))
     });
     let (col_ptr, row_idx) = Csr::<usize>::from_sorted(n, distinct).into_parts();
@@ -318,11 +324,15 @@ pub struct SpdSolver {
     /// faer's scratch for its numeric phase, made at its first use and kept.
     scratch: Option<Scratch>,
     l_values: Vec<f64>,
-    /// CSC (lower triangle) of A, to refactor with new values.
+    /// CSC (lower triangle) of A, for faer's numeric phase; empty with ours, which keeps
+    /// what it needs of the pattern.
     col_ptr: Vec<usize>,
     row_idx: Vec<usize>,
-    /// For each builder entry, its slot in the CSC values (for `refactor`).
-    slot: Vec<usize>,
+    /// Number of stored values (the lower triangle's, duplicates summed).
+    stored: usize,
+    /// For each builder entry, its slot in the CSC values (for `refactor`); empty after
+    /// [`SpdSolver::release_slots`].
+    slot: Vec<u32>,
     n: usize,
 }
 
@@ -361,6 +371,11 @@ impl SpdSolver {
     ) -> Result<SpdSolver, Error> {
         use faer::sparse::linalg::cholesky::SymbolicCholeskyRaw;
         let n = matrix.n;
+        if u32::try_from(matrix.entries.len()).is_err() {
+            return Err(Error::Solver {
+                reason: "the system has more than 2^32 entries",
+            });
+        }
         let (col_ptr, row_idx, slot) = lower_csc(matrix);
         let symbolic = symbolic_cholesky(n, &col_ptr, &row_idx, order)?;
         // faer keeps tiny systems simplicial whatever the threshold; those are refactored by
@@ -376,6 +391,13 @@ impl SpdSolver {
             )?),
             SymbolicCholeskyRaw::Simplicial(_) => None,
         };
+        let stored = row_idx.len();
+        // Our numeric phase has its own map of the pattern (issue 17: a million stored
+        // values at 400 mm).
+        let (col_ptr, row_idx) = match numeric {
+            Some(_) => (Vec::new(), Vec::new()),
+            None => (col_ptr, row_idx),
+        };
         let s = SpdSolver {
             l_values: vec![0.0; symbolic.len_val()],
             numeric,
@@ -383,6 +405,7 @@ impl SpdSolver {
             symbolic,
             col_ptr,
             row_idx,
+            stored,
             slot,
             n,
         };
@@ -393,27 +416,39 @@ impl SpdSolver {
     /// same `add` calls, in the same order, as the one this solver was built from (only the
     /// values may differ).
     pub fn refactor(&mut self, matrix: &SymmetricBuilder) -> Result<(), Error> {
+        if self.slot.is_empty() && !matrix.entries.is_empty() {
+            return Err(Error::Solver {
+                reason: "refactor needs the slots, which this solver released",
+            });
+        }
         if matrix.n != self.n || matrix.entries.len() != self.slot.len() {
             return Err(Error::Solver {
                 reason: "refactor needs the same sparsity pattern as the first factorisation",
             });
         }
-        let mut vals = vec![0.0; self.row_idx.len()];
+        let mut vals = vec![0.0; self.stored];
         for (k, &(_, _, v)) in matrix.entries.iter().enumerate() {
-            vals[self.slot[k]] += v;
+            vals[self.slot[k] as usize] += v;
         }
         self.refactor_values(&vals)
     }
 
     /// Where each `add` call of the builder this solver was made from landed among the
     /// stored (summed) values: entry `k` adds to `values[slots()[k]]`.
-    pub fn slots(&self) -> &[usize] {
+    pub fn slots(&self) -> &[u32] {
         &self.slot
+    }
+
+    /// Frees [`SpdSolver::slots`] (four bytes per `add` call) for a solver that is only
+    /// ever refactored from stored values ([`SpdSolver::refactor_values`]);
+    /// [`SpdSolver::refactor`] is refused afterwards.
+    pub fn release_slots(&mut self) {
+        self.slot = Vec::new();
     }
 
     /// Number of stored values of the matrix (its lower triangle, duplicates summed).
     pub fn stored_len(&self) -> usize {
-        self.row_idx.len()
+        self.stored
     }
 
     /// Numeric refactorisation from the stored values directly (see [`SpdSolver::slots`]):
@@ -428,7 +463,7 @@ impl SpdSolver {
 
     /// `vals` fits the stored pattern and is finite.
     fn check_values(&self, vals: &[f64]) -> Result<(), Error> {
-        if vals.len() != self.row_idx.len() {
+        if vals.len() != self.stored {
             return Err(Error::Solver {
                 reason: "refactor needs the same sparsity pattern as the first factorisation",
             });

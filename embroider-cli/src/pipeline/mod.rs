@@ -22,14 +22,13 @@ use embroider_color::{
 use embroider_core::internals::{require_positive, require_range};
 use embroider_core::{Point, Vector};
 use embroider_fields::{
-    DesignOptions, ImageSource, LabelmeDesign, LabelmeDocument, StrokeFieldParams,
+    DesignOptions, DesignRegion, ImageSource, LabelmeDesign, LabelmeDocument, StrokeFieldParams,
 };
-use rayon::prelude::*;
 
 use embroider_stitch::{Design, LayerParams, PlanParams};
 
+use crate::Error;
 use crate::metrics::{Report, Timings};
-use crate::{Error, RegionError};
 
 mod assemble;
 pub(crate) mod region;
@@ -37,9 +36,7 @@ mod report;
 mod singular;
 
 use assemble::{assemble, sewing_order};
-use region::{
-    RegionPrep, RegionWork, field_and_background, foreground_work, region_look, run_regions,
-};
+use region::{Lanes, RegionWork, large_background, region_firsts, run_lanes};
 use report::build_report;
 pub(crate) use report::design_warnings;
 
@@ -325,7 +322,7 @@ pub enum Progress {
         /// Number of regions.
         total: usize,
     },
-    /// Threads are chosen.
+    /// Threads are chosen: before any region is done (a foreground needs its threads).
     ThreadsChosen {
         /// Distinct threads in the design.
         threads: usize,
@@ -383,6 +380,19 @@ pub(crate) fn run(
     progress: &mut dyn FnMut(Progress),
     keep: bool,
 ) -> Result<(PipelineOutput, Session), Error> {
+    run_with(doc, params, progress, keep, &|r| {
+        large_background(r, params)
+    })
+}
+
+/// [`run`], with the backgrounds that go one at a time chosen by `large`.
+fn run_with(
+    doc: &LabelmeDocument,
+    params: &PipelineParams,
+    progress: &mut dyn FnMut(Progress),
+    keep: bool,
+    large: &(dyn Fn(&DesignRegion) -> bool + Sync),
+) -> Result<(PipelineOutput, Session), Error> {
     let start = Instant::now();
     let src = doc.source_name().to_owned();
     let inputs = read_inputs(doc, params, &src, keep)?;
@@ -392,26 +402,26 @@ pub(crate) fn run(
         regions: design.regions.len(),
     });
 
-    // Phase 1: colours, field and background layer of every region, in parallel; phase 2,
-    // the threads for all regions jointly by their predicted look, alongside the
-    // backgrounds (which do not depend on them).
+    // Phase 1: every region's colours and field, in parallel. Phase 2: lanes side by side,
+    // the large backgrounds one after another (each parallel inside), the others, and the
+    // threads then every foreground (whose tone comes from its threads). The backgrounds
+    // are the largest layers (140,000 unknowns for one at 400 mm): two factored at once
+    // set the peak memory (issue 17).
     let t = Instant::now();
-    let (prep, assignment) = prepare_regions(design, &inputs.image, params, &src, keep, |looks| {
+    let firsts = region_firsts(design, &inputs.image, params);
+    let threads = |looks: &[&RegionLook]| {
         let t = Instant::now();
         design_threads(looks, inputs.catalogue.as_ref(), params, &src).map(|a| (a, ms(t)))
-    })?;
-    let (assignment, threads_ms) = assignment?;
-    let prep_ms = ms(t);
-    progress(Progress::ThreadsChosen {
-        threads: assignment.threads.len(),
-    });
-
-    // Phase 3: every foreground, its tone from the threads it is mixed with.
-    let t = Instant::now();
-    let work = run_regions(&design.regions, prep, &src, progress, |r, p, k| {
-        foreground_work(r, p, &assignment, k, &design.transform, params, keep)
-    })?;
-    let regions_ms = prep_ms + ms(t);
+    };
+    let lanes = Lanes {
+        src: &src,
+        params,
+        keep,
+        large,
+    };
+    let work = run_lanes(design, firsts, progress, &lanes, threads)?;
+    let (work, assignment, threads_ms) = work;
+    let regions_ms = ms(t);
 
     let session = Session {
         inputs,
@@ -531,60 +541,7 @@ pub(crate) fn check_work(
     Ok(())
 }
 
-/// Phase 1 of [`convert`]: colours, field and background layer of every region, in
-/// parallel, and `threads` run on the regions' looks alongside the fields and backgrounds
-/// (at 100 mm the thread choice took as long as all backgrounds, issue 17). The first
-/// failing region (in label order, its look before its field) is the error; `threads` runs
-/// only when every look succeeded.
-fn prepare_regions<T: Send>(
-    design: &LabelmeDesign,
-    image: &RgbImage,
-    params: &PipelineParams,
-    src: &str,
-    keep: bool,
-    threads: impl FnOnce(&[&RegionLook]) -> T + Send,
-) -> Result<(Vec<RegionPrep>, T), Error> {
-    let looks: Vec<Result<(RegionLook, f64), RegionError>> = design
-        .regions
-        .par_iter()
-        .map(|r| region_look(r, image, &design.transform, params))
-        .collect();
-    let ok_looks: Option<Vec<&RegionLook>> = looks
-        .iter()
-        .map(|l| l.as_ref().ok().map(|(look, _)| look))
-        .collect();
-    let (chosen, fields) = rayon::join(
-        || ok_looks.map(|looks| threads(&looks)),
-        || {
-            design
-                .regions
-                .par_iter()
-                .map(|r| field_and_background(r, params, keep))
-                .collect::<Vec<_>>()
-        },
-    );
-    let mut prep = Vec::with_capacity(looks.len());
-    for ((r, look), field) in design.regions.iter().zip(looks).zip(fields) {
-        let region_error = |source| Error::Region {
-            source_name: src.to_owned(),
-            label: r.label.clone(),
-            source: Box::new(source),
-        };
-        let (look, look_ms) = look.map_err(region_error)?;
-        let (field, field_info, background) = field.map_err(region_error)?;
-        prep.push(RegionPrep {
-            look,
-            field,
-            background,
-            look_ms,
-            field_info,
-        });
-    }
-    let chosen = chosen.expect("every look succeeded, so the threads were chosen");
-    Ok((prep, chosen))
-}
-
-/// Phase 2 of [`convert`]: the threads of all regions chosen jointly by their predicted look,
+/// The threads of all regions ([`convert`]'s second lane) chosen jointly by their predicted look,
 /// within the thread budget.
 pub(crate) fn design_threads(
     looks: &[&RegionLook],
@@ -644,17 +601,42 @@ mod tests {
         }
     }
 
-    #[test]
-    fn demo_converts_deterministically() {
-        let doc = demo_document().unwrap();
+    /// The demo at 30 mm, with its options.
+    fn demo_30mm() -> (LabelmeDocument, PipelineParams) {
         let params = PipelineParams {
             size_mm: 30.0,
             ..PipelineParams::default()
         };
+        (demo_document().unwrap(), params)
+    }
+
+    #[test]
+    fn demo_converts_deterministically() {
+        let (doc, params) = demo_30mm();
         let mut events = Vec::new();
         let a = convert(&doc, &params, &mut |p| events.push(p)).unwrap();
+        // Started, the threads, every region done once (counted up), finished: in that
+        // order whichever lane finishes a region's layers last.
         assert_eq!(events.first(), Some(&Progress::Started { regions: 2 }));
         assert_eq!(events.last(), Some(&Progress::Finished));
+        assert!(matches!(events[1], Progress::ThreadsChosen { threads } if threads >= 2));
+        let mut numbers: Vec<u32> = events[2..events.len() - 1]
+            .iter()
+            .enumerate()
+            .map(|(i, e)| match *e {
+                Progress::RegionDone {
+                    number,
+                    done,
+                    total,
+                } => {
+                    assert_eq!((done, total), (i + 1, 2), "{events:?}");
+                    number
+                }
+                _ => panic!("{events:?}"),
+            })
+            .collect();
+        numbers.sort_unstable();
+        assert_eq!(numbers, [1, 2], "{events:?}");
         assert_eq!(a.report.regions.len(), 2);
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
@@ -664,6 +646,42 @@ mod tests {
             .install(|| convert(&doc, &params, &mut |_| {}))
             .unwrap();
         assert_eq!(a.design, b.design);
+    }
+
+    /// The lanes change when layers run, never what they make: every background one at
+    /// a time, or all in parallel, gives the same design and progress.
+    #[test]
+    fn the_lanes_do_not_change_the_design() {
+        let (doc, params) = demo_30mm();
+        let design = |large: &(dyn Fn(&DesignRegion) -> bool + Sync)| {
+            let mut done = 0;
+            let (out, _) = run_with(
+                &doc,
+                &params,
+                &mut |p| done += usize::from(matches!(p, Progress::RegionDone { .. })),
+                false,
+                large,
+            )
+            .unwrap();
+            assert_eq!(done, 2);
+            out.design
+        };
+        let all = design(&|_| true);
+        assert_eq!(all, design(&|_| false));
+        assert_eq!(all, convert(&doc, &params, &mut |_| {}).unwrap().design);
+        // At the default 0.4 mm thread a background of 8,000 mm^2 (50,000 vertices) is
+        // large; the demo's regions at 30 mm are not.
+        let at = |size_mm: f64| {
+            let d = doc
+                .to_design(&DesignOptions::DEFAULT.with_size_mm(size_mm))
+                .unwrap();
+            d.regions
+                .iter()
+                .map(|r| large_background(r, &params))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(at(30.0), [false, false]);
+        assert_eq!(at(400.0), [true, true]);
     }
 
     /// The estimate grows as size^2 and 1 / b^2, and a design above the budget is

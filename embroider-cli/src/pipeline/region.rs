@@ -1,15 +1,17 @@
-//! One region's work (paper section 4.3): its look, direction field and background layer
-//! before threads are chosen, its foreground after; each layer through the engine, the
-//! regulariser, joining and stitch planning.
+//! One region's work (paper section 4.3): its look and direction field first, then its
+//! background layer alongside the choice of threads, and its foreground once they are
+//! chosen; each layer through the engine, the regulariser, joining and stitch planning.
 
 use std::time::Instant;
 
-use embroider_color::{Color, Prediction, RegionLook, RgbImage, ThreadColor as _};
+use embroider_color::{
+    Color, Prediction, RegionLook, RgbImage, ThreadAssignment, ThreadColor as _,
+};
 use embroider_core::{
     DensityField, DirectionField, EngineParams, LineTriangulation, Point, Region, RegularizeParams,
     Regularizer, Rotated, SingularParams, SingularPoint, Weights, singular_points, streamlines,
 };
-use embroider_fields::{DesignRegion, PixelTransform, RasterDensity, StrokeField};
+use embroider_fields::{DesignRegion, LabelmeDesign, PixelTransform, RasterDensity, StrokeField};
 use rayon::prelude::*;
 
 use embroider_stitch::{
@@ -82,13 +84,11 @@ pub(crate) struct FieldInfo {
     pub(crate) singular_cut: Option<SingularCut>,
 }
 
-/// One region before threads are chosen: its colours, field and background layer (the
-/// background's lines do not depend on the threads).
-pub(crate) struct RegionPrep {
+/// One region's colours and field: what both of its layers start from.
+pub(crate) struct RegionFirst {
     pub(crate) look: RegionLook,
-    pub(crate) field: StrokeField,
-    pub(crate) background: LayerWork,
     pub(crate) look_ms: f64,
+    pub(crate) field: StrokeField,
     pub(crate) field_info: FieldInfo,
 }
 
@@ -113,55 +113,217 @@ pub(crate) struct KeptRegion {
     pub(crate) colors: Colors,
 }
 
-/// `f` on every region and its prepared work, in parallel, collected in region order.
-/// Progress goes through a channel to the calling thread, which owns the (not
-/// thread-safe) callback.
-pub(crate) fn run_regions<F>(
-    regions: &[DesignRegion],
-    prep: Vec<RegionPrep>,
-    src: &str,
-    progress: &mut dyn FnMut(Progress),
-    f: F,
-) -> Result<Vec<RegionWork>, Error>
-where
-    F: Fn(&DesignRegion, RegionPrep, usize) -> Result<RegionWork, RegionError> + Sync + Send,
-{
-    let total = regions.len();
-    let (tx, rx) = std::sync::mpsc::channel::<u32>();
-    std::thread::scope(|s| {
-        let worker = s.spawn(move || {
-            prep.into_par_iter()
-                .enumerate()
-                .map(|(k, p)| {
-                    let r = &regions[k];
-                    let out = f(r, p, k).map_err(|source| Error::Region {
-                        source_name: src.to_owned(),
-                        label: r.label.clone(),
-                        source: Box::new(source),
-                    });
-                    // The receiver only goes away once every region is done.
-                    let _ = tx.send(r.number);
-                    out
-                })
-                // Every region runs to the end, so the error reported is the first in
-                // region order whatever the scheduling.
-                .collect::<Vec<Result<RegionWork, Error>>>()
-                .into_iter()
-                .collect::<Result<Vec<_>, Error>>()
-        });
-        for (done, number) in rx.iter().enumerate() {
-            progress(Progress::RegionDone {
-                number,
-                done: done + 1,
-                total,
-            });
-        }
-        worker.join().unwrap_or_else(|_| {
-            Err(Error::Panicked {
-                source_name: src.to_owned(),
+/// Every region's look and then its field, in parallel, in region order.
+pub(crate) fn region_firsts(
+    design: &LabelmeDesign,
+    image: &RgbImage,
+    params: &PipelineParams,
+) -> Vec<Result<RegionFirst, RegionError>> {
+    design
+        .regions
+        .par_iter()
+        .map(|r| {
+            let (look, look_ms) = region_look(r, image, &design.transform, params)?;
+            let (field, field_info) = region_field(r, params)?;
+            Ok(RegionFirst {
+                look,
+                look_ms,
+                field,
+                field_info,
             })
         })
-    })
+        .collect()
+}
+
+/// Backgrounds of at least this many estimated regulariser vertices (`area / b^2`) go one
+/// at a time: about 60 MB of factor and structures each at the 400 mm feather's 140,000.
+/// The smaller ones run in parallel with everything else.
+const LARGE_BACKGROUND_VERTICES: f64 = 50_000.0;
+
+/// Whether region `r`'s background is large (see [`LARGE_BACKGROUND_VERTICES`]).
+pub(crate) fn large_background(r: &DesignRegion, params: &PipelineParams) -> bool {
+    r.region.area() / (params.thread_mm * params.thread_mm) >= LARGE_BACKGROUND_VERTICES
+}
+
+/// What [`run_lanes`] needs besides the regions: the source's name (for errors), the
+/// parameters, whether to keep the regularisers (a live design), and which backgrounds
+/// go one at a time.
+pub(crate) struct Lanes<'a> {
+    pub(crate) src: &'a str,
+    pub(crate) params: &'a PipelineParams,
+    pub(crate) keep: bool,
+    pub(crate) large: &'a (dyn Fn(&DesignRegion) -> bool + Sync),
+}
+
+/// The threads chosen for a design and their time in ms.
+pub(crate) type ChosenThreads = (ThreadAssignment, f64);
+
+/// What the worker of [`run_lanes`] tells the calling thread.
+enum Lane {
+    Threads(usize),
+    LayerDone(usize),
+}
+
+/// The layers of every region in lanes side by side: the large backgrounds one region after
+/// another (each factorisation parallel inside), the others in parallel, and `threads` on
+/// the regions' looks then every foreground in parallel. One large background at a time
+/// keeps the largest factors from overlapping (issue 17); the rest, the foregrounds once
+/// the threads are chosen, fills the other core.
+/// Backgrounds run for every region whose look and field succeeded; the threads and the
+/// foregrounds only when all did. The error is the first region's (in label order) look,
+/// field or background, then the threads', then the first region's foreground. Progress
+/// goes through a channel to the calling thread, which owns the (not thread-safe) callback.
+pub(crate) fn run_lanes<F>(
+    design: &LabelmeDesign,
+    firsts: Vec<Result<RegionFirst, RegionError>>,
+    progress: &mut dyn FnMut(Progress),
+    lanes: &Lanes<'_>,
+    threads: F,
+) -> Result<(Vec<RegionWork>, ThreadAssignment, f64), Error>
+where
+    F: FnOnce(&[&RegionLook]) -> Result<ChosenThreads, Error> + Send,
+{
+    let &Lanes {
+        src,
+        params,
+        keep,
+        large,
+    } = lanes;
+    type Fronts = Vec<Result<Foreground, RegionError>>;
+    type Foreground = (Prediction, Option<LayerWork>, Option<RasterDensity>);
+    let regions = &design.regions;
+    let total = regions.len();
+    let (tx, rx) = std::sync::mpsc::channel::<Lane>();
+    let joined = std::thread::scope(|s| {
+        let firsts = &firsts;
+        let worker = s.spawn(move || {
+            let tx_bg = tx.clone();
+            let background = |k: usize| {
+                let f = firsts[k].as_ref().ok()?;
+                let cut = f.field_info.singular_cut.as_ref();
+                let out = background_layer(&regions[k], &f.field, cut, params, keep);
+                // The receiver only goes away once every layer is done.
+                let _ = tx_bg.send(Lane::LayerDone(k));
+                Some(out)
+            };
+            let big = |k: usize| large(&regions[k]);
+            let ((big_bgs, small_bgs), fronts) = rayon::join(
+                || {
+                    rayon::join(
+                        || {
+                            (0..total)
+                                .filter(|&k| big(k))
+                                .map(|k| (k, background(k)))
+                                .collect::<Vec<_>>()
+                        },
+                        || {
+                            (0..total)
+                                .into_par_iter()
+                                .filter(|&k| !big(k))
+                                .map(|k| (k, background(k)))
+                                .collect::<Vec<_>>()
+                        },
+                    )
+                },
+                move || -> Option<(Result<ChosenThreads, Error>, Fronts)> {
+                    let looks: Vec<&RegionLook> = firsts
+                        .iter()
+                        .map(|f| f.as_ref().ok().map(|f| &f.look))
+                        .collect::<Option<_>>()?;
+                    let chosen = threads(&looks);
+                    let Ok((assignment, _)) = &chosen else {
+                        return Some((chosen, Vec::new()));
+                    };
+                    let _ = tx.send(Lane::Threads(assignment.threads.len()));
+                    let fronts = firsts
+                        .par_iter()
+                        .enumerate()
+                        .map(|(k, f)| {
+                            let f = f.as_ref().expect("every look and field succeeded");
+                            let colors = region_colors(assignment, k);
+                            let out = foreground_layer(
+                                &regions[k],
+                                &f.look,
+                                &f.field,
+                                &f.field_info,
+                                colors,
+                                &design.transform,
+                                params,
+                                keep,
+                            );
+                            let _ = tx.send(Lane::LayerDone(k));
+                            out
+                        })
+                        .collect();
+                    Some((chosen, fronts))
+                },
+            );
+            drop(tx_bg);
+            let mut backgrounds: Vec<Option<Result<LayerWork, RegionError>>> =
+                (0..total).map(|_| None).collect();
+            for (k, bg) in big_bgs.into_iter().chain(small_bgs) {
+                backgrounds[k] = bg;
+            }
+            (backgrounds, fronts)
+        });
+        let mut layers = vec![0u8; total];
+        let mut done = 0;
+        for m in rx.iter() {
+            match m {
+                Lane::Threads(threads) => progress(Progress::ThreadsChosen { threads }),
+                Lane::LayerDone(k) => {
+                    layers[k] += 1;
+                    if layers[k] == 2 {
+                        done += 1;
+                        progress(Progress::RegionDone {
+                            number: regions[k].number,
+                            done,
+                            total,
+                        });
+                    }
+                }
+            }
+        }
+        worker.join()
+    });
+    let Ok((backgrounds, fronts)) = joined else {
+        return Err(Error::Panicked {
+            source_name: src.to_owned(),
+        });
+    };
+    let region_error = |k: usize, source: RegionError| Error::Region {
+        source_name: src.to_owned(),
+        label: regions[k].label.clone(),
+        source: Box::new(source),
+    };
+    let mut parts = Vec::with_capacity(total);
+    for (k, (first, background)) in firsts.into_iter().zip(backgrounds).enumerate() {
+        let first = first.map_err(|e| region_error(k, e))?;
+        let background = background
+            .expect("a background for every region whose field succeeded")
+            .map_err(|e| region_error(k, e))?;
+        parts.push((first, background));
+    }
+    let (chosen, fronts) = fronts.expect("every look succeeded, so the threads were chosen");
+    let (assignment, threads_ms) = chosen?;
+    let mut work = Vec::with_capacity(total);
+    for (k, ((first, background), front)) in parts.into_iter().zip(fronts).enumerate() {
+        let (prediction, foreground, density) = front.map_err(|e| region_error(k, e))?;
+        work.push(RegionWork {
+            prediction,
+            background,
+            foreground,
+            look_ms: first.look_ms,
+            field_info: first.field_info,
+            kept: keep.then(|| KeptRegion {
+                look: first.look,
+                field: first.field,
+                density,
+                colors: region_colors(&assignment, k),
+            }),
+        });
+    }
+    Ok((work, assignment, threads_ms))
 }
 
 /// The region's look (its pixels, blurred at the scale threads mix), and its time in ms.
@@ -187,13 +349,11 @@ pub(crate) fn region_look(
     Ok((look, ms(t)))
 }
 
-/// The region's direction field (with its time and singular points) and its background
-/// layer.
-pub(crate) fn field_and_background(
+/// The region's direction field, with its time and singular points.
+pub(crate) fn region_field(
     r: &DesignRegion,
     params: &PipelineParams,
-    keep: bool,
-) -> Result<(StrokeField, FieldInfo, LayerWork), RegionError> {
+) -> Result<(StrokeField, FieldInfo), RegionError> {
     let t = Instant::now();
     let field =
         StrokeField::build(&r.region, &r.strokes, &params.field).map_err(RegionError::Field)?;
@@ -209,6 +369,16 @@ pub(crate) fn field_and_background(
         singular_ms: ms(t),
         singular_cut,
     };
+    Ok((field, info))
+}
+
+/// The region's direction field (see [`region_field`]) and its background layer.
+pub(crate) fn field_and_background(
+    r: &DesignRegion,
+    params: &PipelineParams,
+    keep: bool,
+) -> Result<(StrokeField, FieldInfo, LayerWork), RegionError> {
+    let (field, info) = region_field(r, params)?;
     let background = background_layer(r, &field, info.singular_cut.as_ref(), params, keep)?;
     Ok((field, info, background))
 }
@@ -242,44 +412,6 @@ fn background_fields<'a>(
     let dir = Rotated::new(move |p: Point| field.direction(p), angle);
     let den = move |_: Point| Some(1.0 / b);
     (dir, den)
-}
-
-/// The foreground layer of region `k` with its chosen threads: the tone `t` is the
-/// coverage that reproduces each pixel with the two threads, and `alpha = t / b`. With
-/// `keep`, the layers keep their regulariser and the region what a live design re-uses.
-pub(crate) fn foreground_work(
-    r: &DesignRegion,
-    p: RegionPrep,
-    assignment: &embroider_color::ThreadAssignment,
-    k: usize,
-    transform: &PixelTransform,
-    params: &PipelineParams,
-    keep: bool,
-) -> Result<RegionWork, RegionError> {
-    let colors = region_colors(assignment, k);
-    let (prediction, foreground, density) = foreground_layer(
-        r,
-        &p.look,
-        &p.field,
-        &p.field_info,
-        colors,
-        transform,
-        params,
-        keep,
-    )?;
-    Ok(RegionWork {
-        prediction,
-        background: p.background,
-        foreground,
-        look_ms: p.look_ms,
-        field_info: p.field_info,
-        kept: keep.then_some(KeptRegion {
-            look: p.look,
-            field: p.field,
-            density,
-            colors,
-        }),
-    })
 }
 
 /// The predicted look with threads of colours `colors`, the foreground layer (none when
@@ -499,13 +631,15 @@ where
     let region = area.region;
     let s = streamlines(region, dir, den, &engine)?;
     timings.engine_ms = ms(t);
+    let stats = s.stats;
+    // Taken out of the engine's output (no copy), which goes now (issue 17).
     let lines: Vec<Vec<Point>> = s
         .lines
-        .iter()
+        .into_iter()
         .filter(|l| l.points.len() >= 2)
-        .map(|l| l.points.clone())
+        .map(|l| l.points)
         .collect();
-    let mut report = LayerReport::traced(name, &s.stats, lines.len(), timings);
+    let mut report = LayerReport::traced(name, &stats, lines.len(), timings);
     if lines.is_empty() {
         return Ok(LayerWork {
             needles: Vec::new(),
@@ -523,8 +657,7 @@ where
         .with_thread_width_mm(b)
         .with_weights(Weights::from_trade_off(params.trade_off))
         .with_slider(keep);
-    let regularizer = Regularizer::new(region, &lines, dir, den, &reg_params)?;
-    drop(lines);
+    let regularizer = Regularizer::from_lines(region, lines, dir, den, &reg_params)?;
     let mut solved = regularizer.solve();
     report.density_error = density_error(&solved.lines, regularizer.density_edges());
     solved.lines.extend(area.dots.iter().cloned());

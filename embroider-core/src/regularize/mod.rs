@@ -254,12 +254,43 @@ impl Regularizer {
         V: DirectionField + ?Sized,
         A: DensityField + ?Sized,
     {
+        Self::build(region, lines.iter().cloned(), direction, density, params)
+    }
+
+    /// [`Regularizer::new`] taking the lines: each is dropped once resampled, so the traced
+    /// lines (twice the vertices of the resampled ones at the default step) are gone before
+    /// the triangulation and the factor are built (issue 17).
+    pub fn from_lines<V, A>(
+        region: &Region,
+        lines: Vec<Vec<Point>>,
+        direction: &V,
+        density: &A,
+        params: &RegularizeParams,
+    ) -> Result<Regularizer, Error>
+    where
+        V: DirectionField + ?Sized,
+        A: DensityField + ?Sized,
+    {
+        Self::build(region, lines.into_iter(), direction, density, params)
+    }
+
+    /// [`Regularizer::new`] on the lines one at a time.
+    fn build<V, A>(
+        region: &Region,
+        lines: impl Iterator<Item = Vec<Point>>,
+        direction: &V,
+        density: &A,
+        params: &RegularizeParams,
+    ) -> Result<Regularizer, Error>
+    where
+        V: DirectionField + ?Sized,
+        A: DensityField + ?Sized,
+    {
         params.validate()?;
         let l = params.spacing();
         let rest: Vec<Vec<Point>> = lines
-            .iter()
             .filter(|line| line.len() >= 2)
-            .map(|line| Polyline::new(line.clone()).resample(l).points)
+            .map(|line| Polyline::new(line).resample(l).points)
             .collect();
         let tri = triangulate_lines(&rest, 1e-6 * l)?;
         let flat: Vec<Point> = rest.iter().flatten().copied().collect();
@@ -432,10 +463,12 @@ fn factor(
         *tv = vec![0.0; solver.stored_len()];
     }
     for (k, v) in raw.values().enumerate() {
-        term_values[term_of_entry[k] as usize][slots[k]] += v;
+        term_values[term_of_entry[k] as usize][slots[k] as usize] += v;
     }
-    // The triplets are summed into the terms: gone before the factor is (issue 17).
+    // The triplets are summed into the terms, and with them the slots: gone before the
+    // factor is (issue 17). The slider refactors from the terms' values.
     drop(raw);
+    solver.release_slots();
     let weighted = weighted_sum(weights, &term_values);
     if !slider {
         term_values = Default::default();
@@ -510,6 +543,9 @@ mod tests {
         let params = RegularizeParams::default().with_slider(false);
         let mut once = Regularizer::new(&r, &lines, &v, &a, &params).unwrap();
         assert_eq!(once.solve(), out);
+        // Handed the lines: the same solve.
+        let owned = Regularizer::from_lines(&r, lines.clone(), &v, &a, &params).unwrap();
+        assert_eq!(owned.solve(), out);
         assert_eq!(
             regularize(&r, &lines, &v, &a, &RegularizeParams::default()).unwrap(),
             out

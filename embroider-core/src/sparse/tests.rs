@@ -57,6 +57,16 @@ fn solves_grid_laplacian() {
         .fold(0.0, f64::max);
     assert!(diff < 1e-9);
     assert!(f.refactor(&SymmetricBuilder::new(3)).is_err());
+    // Without its slots: refactored from stored values only, to the same bits.
+    let mut vals = vec![0.0; f.stored_len()];
+    for (k, v) in a.values().enumerate() {
+        vals[f.slots()[k] as usize] += v;
+    }
+    f.release_slots();
+    assert!(f.slots().is_empty());
+    assert!(f.refactor(&a).is_err());
+    f.refactor_values(&vals).unwrap();
+    assert_eq!(f.solve(&b), y);
 }
 
 #[test]
@@ -136,8 +146,10 @@ fn numeric_phase_matches_faer() {
         let mut ours = f.l_values.clone();
         let mut vals = vec![0.0; f.stored_len()];
         for (k, &(_, _, v)) in a.entries.iter().enumerate() {
-            vals[f.slots()[k]] += v;
+            vals[f.slots()[k] as usize] += v;
         }
+        // Our numeric phase lets the solver drop the CSC; faer's needs it back.
+        (f.col_ptr, f.row_idx, _) = lower_csc(a);
         f.faer_factor(&vals).unwrap();
         // faer leaves scratch in the strict upper part of the diagonal blocks, which no
         // solve reads: compare the lower parts.

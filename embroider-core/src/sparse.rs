@@ -373,7 +373,7 @@ impl SpdSolver {
         let n = matrix.n;
         if u32::try_from(matrix.entries.len()).is_err() {
             return Err(Error::Solver {
-                reason: "the system has more than 2^32 entries",
+                reason: "the system has 2^32 entries or more",
             });
         }
         let (col_ptr, row_idx, slot) = lower_csc(matrix);

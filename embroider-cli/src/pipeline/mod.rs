@@ -419,8 +419,7 @@ fn run_with(
         keep,
         large,
     };
-    let work = run_lanes(design, firsts, progress, &lanes, threads)?;
-    let (work, assignment, threads_ms) = work;
+    let (work, assignment, threads_ms) = run_lanes(design, firsts, progress, &lanes, threads)?;
     let regions_ms = ms(t);
 
     let session = Session {

@@ -169,6 +169,7 @@ enum Lane {
 /// the regions' looks then every foreground in parallel. One large background at a time
 /// keeps the largest factors from overlapping (issue 17); the rest, the foregrounds once
 /// the threads are chosen, fills the other core.
+///
 /// Backgrounds run for every region whose look and field succeeded; the threads and the
 /// foregrounds only when all did. The error is the first region's (in label order) look,
 /// field or background, then the threads', then the first region's foreground. Progress

@@ -399,7 +399,9 @@ impl SpdSolver {
             None => (col_ptr, row_idx),
         };
         let s = SpdSolver {
-            l_values: vec![0.0; symbolic.len_val()],
+            // Allocated by the first numeric phase, once the caller has dropped what the
+            // symbolic phase needed (issue 17: L is the largest allocation of a layer).
+            l_values: Vec::new(),
             numeric,
             scratch: None,
             symbolic,
@@ -455,6 +457,9 @@ impl SpdSolver {
     /// the cheapest slider move, with no builder to copy.
     pub fn refactor_values(&mut self, vals: &[f64]) -> Result<(), Error> {
         self.check_values(vals)?;
+        if self.l_values.len() != self.symbolic.len_val() {
+            self.l_values = vec![0.0; self.symbolic.len_val()];
+        }
         if let Some(numeric) = &self.numeric {
             return numeric.factor(vals, &mut self.l_values);
         }

@@ -227,8 +227,8 @@ pub struct Regularized {
     pub kept_input: bool,
 }
 
-/// The regulariser with its triangulation, energy rows and symbolic factorisation kept, so a
-/// slider move costs one numeric refactorisation and a solve.
+/// The regulariser with its triangulation, per-term equations (with `RegularizeParams::slider`) and
+/// symbolic factorisation kept, so a slider move costs one numeric refactorisation and a solve.
 #[derive(Debug)]
 pub struct Regularizer {
     model: Model,
@@ -301,7 +301,7 @@ impl Regularizer {
         // The factorisation and the unmoved lines' energy, which needs none of it, on two
         // threads.
         let (factored, rest_terms) = rayon::join(
-            || factor(raw, &term_of_entry, &coords, &params.weights, params.slider),
+            || factor(raw, term_of_entry, coords, &params.weights, params.slider),
             || weighed(&params.weights, model.terms(&model.flat)),
         );
         let (solver, term_values) = factored?;
@@ -447,16 +447,18 @@ impl Regularizer {
 /// assembled triplets).
 fn factor(
     raw: SymmetricBuilder,
-    term_of_entry: &[u8],
-    coords: &[Point],
+    term_of_entry: Vec<u8>,
+    coords: Vec<Point>,
     weights: &Weights,
     slider: bool,
 ) -> Result<(SpdSolver, [Vec<f64>; 4]), Error> {
     // Nested dissection on the vertex positions rather than faer's AMD: measured, it
     // leaves more fill at 20k vertices but less work from 80k on, and its balanced
     // elimination tree is what lets the numeric phase use both cores (docs/benchmarks.md).
-    let order = nested_dissection(coords, &adjacency(&raw));
+    let order = nested_dissection(&coords, &adjacency(&raw));
+    drop(coords);
     let mut solver = SpdSolver::analyse(&raw, Some(&order))?;
+    drop(order);
     let slots = solver.slots();
     let mut term_values: [Vec<f64>; 4] = Default::default();
     for tv in term_values.iter_mut() {
@@ -466,8 +468,8 @@ fn factor(
         term_values[term_of_entry[k] as usize][slots[k] as usize] += v;
     }
     // The triplets are summed into the terms, and with them the slots: gone before the
-    // factor is (issue 17). The slider refactors from the terms' values.
-    drop(raw);
+    // factor is allocated (issue 17). The slider refactors from the terms' values.
+    drop((raw, term_of_entry));
     solver.release_slots();
     let weighted = weighted_sum(weights, &term_values);
     if !slider {

@@ -9,14 +9,6 @@ use crate::region::Region;
 use crate::sparse::SymmetricBuilder;
 use crate::triangulate::LineTriangulation;
 
-/// One squared residual `w_term (g . x - c)^2`.
-#[derive(Debug, Clone, Copy)]
-struct Row {
-    start: u32,
-    len: u8,
-    c: f64,
-}
-
 /// Per vertex, how its displacement maps to unknowns.
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Dof {
@@ -26,6 +18,16 @@ pub(super) enum Dof {
     /// outline (`true`: projected back onto the outline after the step), or the line's
     /// normal when only motion across the line is allowed (`false`).
     Along(u32, Vector, bool),
+}
+
+impl Dof {
+    /// Number of unknowns.
+    fn width(self) -> usize {
+        match self {
+            Dof::Free(_) => 2,
+            Dof::Along(..) => 1,
+        }
+    }
 }
 
 /// The resampled lines and the energy of Eq. (2) written on them: everything of the
@@ -39,9 +41,6 @@ pub(super) struct Model {
     pub(super) density_edges: Vec<DensityEdge>,
     pub(super) dofs: Vec<Dof>,
     pub(super) n_unknowns: usize,
-    coeffs: Vec<(u32, f64)>,
-    /// Rows per term: den, dir, stretch, reg (until [`Model::assemble`] takes them).
-    rows: [Vec<Row>; 4],
     pub(super) rhs: [Vec<f64>; 4],
     pub(super) region: Region,
 }
@@ -58,7 +57,7 @@ impl Model {
         params: &RegularizeParams,
     ) -> Model {
         let (dofs, n_unknowns) = vertex_dofs(region, &rest, params);
-        let mut model = Model {
+        Model {
             params: params.clone(),
             rest,
             flat,
@@ -66,63 +65,50 @@ impl Model {
             density_edges,
             dofs,
             n_unknowns,
-            coeffs: Vec::new(),
-            rows: Default::default(),
             rhs: Default::default(),
             region: region.clone(),
-        };
-        model.build_rows(params.thread_width_mm, params.spacing());
-        // Until the assembly: without the growth slack (issue 17).
-        model.coeffs.shrink_to_fit();
-        for rows in &mut model.rows {
-            rows.shrink_to_fit();
         }
-        model
     }
 
-    /// Pushes a row `(sum over (vertex, vector) of vector . d_vertex) - c`.
-    fn push_row(&mut self, term: usize, parts: &[(usize, Vector)], c: f64) {
-        let start = self.coeffs.len() as u32;
-        for &(v, g) in parts {
-            match self.dofs[v] {
-                Dof::Free(u) => {
-                    self.coeffs.push((u, g.x));
-                    self.coeffs.push((u + 1, g.y));
+    /// Calls `row(parts, c)` for every row `(sum over (vertex, vector) of vector .
+    /// d_vertex) - c` of `term` (den, dir, stretch, reg), always in the same order.
+    fn term_rows(&self, term: usize, mut row: impl FnMut(&[(usize, Vector)], f64)) {
+        let (b, l) = (self.params.thread_width_mm, self.params.spacing());
+        match term {
+            0 => {
+                for e in &self.density_edges {
+                    let (pa, pb) = (self.flat[e.a as usize], self.flat[e.b as usize]);
+                    let g = e.vperp * e.alpha;
+                    let c = 1.0 - e.alpha * (pb - pa).dot(&e.vperp);
+                    row(&[(e.b as usize, g), (e.a as usize, -g)], c);
                 }
-                Dof::Along(u, t, _) => self.coeffs.push((u, g.dot(&t))),
             }
-        }
-        let len = (self.coeffs.len() as u32 - start) as u8;
-        self.rows[term].push(Row { start, len, c });
-    }
-
-    fn build_rows(&mut self, b: f64, l: f64) {
-        let theta0 = self.params.direction_unit_rad;
-        // Density (term 0).
-        for k in 0..self.density_edges.len() {
-            let e = self.density_edges[k];
-            let (pa, pb) = (self.flat[e.a as usize], self.flat[e.b as usize]);
-            let g = e.vperp * e.alpha;
-            let c = 1.0 - e.alpha * (pb - pa).dot(&e.vperp);
-            self.push_row(0, &[(e.b as usize, g), (e.a as usize, -g)], c);
-        }
-        // Direction (1) and stretch (2) per streamline edge.
-        let edges: Vec<(usize, usize, Vector)> = self.line_edges().collect();
-        for (i, j, eb) in edges {
-            let nbar = perp(eb.normalize()) / (theta0 * l);
-            self.push_row(1, &[(j, nbar), (i, -nbar)], 0.0);
-            let s = eb / (l * b);
-            self.push_row(2, &[(i, s)], 0.0);
-            self.push_row(2, &[(j, s)], 0.0);
-        }
-        // Regularity (3): |d / b|^2 per vertex, as one row per unknown direction.
-        for v in 0..self.flat.len() {
-            match self.dofs[v] {
-                Dof::Free(_) => {
-                    self.push_row(3, &[(v, Vector::new(1.0 / b, 0.0))], 0.0);
-                    self.push_row(3, &[(v, Vector::new(0.0, 1.0 / b))], 0.0);
+            // Direction and stretch per streamline edge.
+            1 => {
+                let theta0 = self.params.direction_unit_rad;
+                for (i, j, eb) in self.line_edges() {
+                    let nbar = perp(eb.normalize()) / (theta0 * l);
+                    row(&[(j, nbar), (i, -nbar)], 0.0);
                 }
-                Dof::Along(_, t, _) => self.push_row(3, &[(v, t / b)], 0.0),
+            }
+            2 => {
+                for (i, j, eb) in self.line_edges() {
+                    let s = eb / (l * b);
+                    row(&[(i, s)], 0.0);
+                    row(&[(j, s)], 0.0);
+                }
+            }
+            // Regularity: |d / b|^2 per vertex, as one row per unknown direction.
+            _ => {
+                for v in 0..self.flat.len() {
+                    match self.dofs[v] {
+                        Dof::Free(_) => {
+                            row(&[(v, Vector::new(1.0 / b, 0.0))], 0.0);
+                            row(&[(v, Vector::new(0.0, 1.0 / b))], 0.0);
+                        }
+                        Dof::Along(_, t, _) => row(&[(v, t / b)], 0.0),
+                    }
+                }
             }
         }
     }
@@ -141,41 +127,46 @@ impl Model {
     }
 
     /// The unweighted normal equations, term by term, and the term of each entry. The rows
-    /// go with it: the energy is evaluated from the geometry ([`Model::terms`]), and held
-    /// through the factorisation they were a fifth of a layer's peak memory (issue 17).
+    /// are made as they are summed, never stored: the energy is evaluated from the geometry
+    /// ([`Model::terms`]), and stored they were the largest allocation of the assembly
+    /// (issue 17: 31 MB for a 400 mm background).
     pub(super) fn assemble(&mut self) -> (SymmetricBuilder, Vec<u8>) {
-        let (rows, coeffs) = (
-            std::mem::take(&mut self.rows),
-            std::mem::take(&mut self.coeffs),
-        );
-        // A row of `m` coefficients adds `m (m + 1) / 2` entries: reserved exactly, as the
-        // doubling growth left up to half of the largest allocation of the layer unused.
-        let entries: usize = rows
-            .iter()
-            .flatten()
-            .map(|r| r.len as usize * (r.len as usize + 1) / 2)
-            .sum();
+        // A row of `m` coefficients adds `m (m + 1) / 2` entries: reserved exactly (a first
+        // pass counts them), as the doubling growth left up to half of the largest
+        // allocation of the layer unused.
+        let mut entries = 0;
+        for term in 0..4 {
+            self.term_rows(term, |parts, _| {
+                let m: usize = parts.iter().map(|&(v, _)| self.dofs[v].width()).sum();
+                entries += m * (m + 1) / 2;
+            });
+        }
         let mut raw = SymmetricBuilder::with_capacity(self.n_unknowns, entries);
         let mut term_of_entry = Vec::with_capacity(entries);
         let mut g: Vec<(usize, f64)> = Vec::with_capacity(8);
-        for (term, term_rows) in rows.iter().enumerate() {
-            let mut rhs = vec![0.0; self.n_unknowns];
+        let mut rhs: [Vec<f64>; 4] = Default::default();
+        for (term, rhs) in rhs.iter_mut().enumerate() {
+            *rhs = vec![0.0; self.n_unknowns];
             let before = raw.entries_len();
-            for r in term_rows {
+            self.term_rows(term, |parts, c| {
                 g.clear();
-                g.extend(
-                    coeffs[r.start as usize..(r.start as usize + r.len as usize)]
-                        .iter()
-                        .map(|&(u, c)| (u as usize, c)),
-                );
-                raw.add_outer(&g, 1.0);
-                for &(u, c) in &g {
-                    rhs[u] += r.c * c;
+                for &(v, gv) in parts {
+                    match self.dofs[v] {
+                        Dof::Free(u) => {
+                            g.push((u as usize, gv.x));
+                            g.push((u as usize + 1, gv.y));
+                        }
+                        Dof::Along(u, t, _) => g.push((u as usize, gv.dot(&t))),
+                    }
                 }
-            }
+                raw.add_outer(&g, 1.0);
+                for &(u, cu) in &g {
+                    rhs[u] += c * cu;
+                }
+            });
             term_of_entry.resize(term_of_entry.len() + raw.entries_len() - before, term as u8);
-            self.rhs[term] = rhs;
         }
+        self.rhs = rhs;
         (raw, term_of_entry)
     }
 

@@ -227,8 +227,9 @@ pub struct Regularized {
     pub kept_input: bool,
 }
 
-/// The regulariser with its triangulation, per-term equations (with `RegularizeParams::slider`) and
-/// symbolic factorisation kept, so a slider move costs one numeric refactorisation and a solve.
+/// The regulariser with its triangulation, symbolic factorisation and (with
+/// `RegularizeParams::slider`) per-term equations kept, so a slider move costs one numeric
+/// refactorisation and a solve.
 #[derive(Debug)]
 pub struct Regularizer {
     model: Model,

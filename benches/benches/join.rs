@@ -1,6 +1,6 @@
 //! Benches of joining (paper section 3.5) and stitch planning: 500 lines of 40 vertices
 //! (20,000 vertices) in a 173 x 25 mm rectangle, joined into one path, then planned into
-//! needle points.
+//! needle points; and 250 lines from outline to outline, joined with and without turns.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use embroider_benches::Rng;
@@ -38,6 +38,27 @@ fn instance(seed: u64) -> (Region, Vec<Vec<Point>>) {
     (region, lines)
 }
 
+/// 250 gently waved lines 0.4 mm apart, each from the bottom edge of a 100 x 24 mm
+/// rectangle to its top edge in 61 vertices (15,250 vertices).
+fn outline_instance() -> (Region, Vec<Vec<Point>>) {
+    let (n, verts, h) = (250, 61, 24.0);
+    let w = n as f64 * 0.4 + 1.0;
+    let region = Region::new(vec![pt(0.0, 0.0), pt(w, 0.0), pt(w, h), pt(0.0, h)])
+        .expect("a rectangle is simple");
+    let lines = (0..n)
+        .map(|k| {
+            let x0 = 0.7 + k as f64 * 0.4;
+            (0..verts)
+                .map(|i| {
+                    let y = h * i as f64 / (verts - 1) as f64;
+                    pt(x0 + 0.05 * (0.3 * y).sin(), y)
+                })
+                .collect()
+        })
+        .collect();
+    (region, lines)
+}
+
 fn join(c: &mut Criterion) {
     let (region, lines) = instance(7);
     let alpha = |p: Point| Some(1.5 + 0.01 * p.x);
@@ -52,6 +73,16 @@ fn join(c: &mut Criterion) {
         b.iter(|| {
             join_lines_with(black_box(&region), &lines, &tri, &alpha, &params).expect("joins")
         })
+    });
+    // Lines from outline to outline, where the foreground turns at the border
+    // (`JoinParams::turn_reach_mm`): with turns the layer is joined twice over.
+    let (region_t, lines_t) = outline_instance();
+    g.bench_function("250-lines-outline-to-outline/turns", |b| {
+        b.iter(|| join_lines(black_box(&region_t), &lines_t, &alpha, &params).expect("joins"))
+    });
+    let no_turns = params.clone().with_turn_reach_mm(0.0);
+    g.bench_function("250-lines-outline-to-outline/no-turns", |b| {
+        b.iter(|| join_lines(black_box(&region_t), &lines_t, &alpha, &no_turns).expect("joins"))
     });
     g.finish();
 

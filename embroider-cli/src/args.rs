@@ -97,6 +97,10 @@ pub struct ConvertArgs {
     /// Cut connectors longer than this, in mm (tie off, trim, start again); 0 never cuts.
     #[arg(long, default_value_t = embroider_cli::MAX_CONNECTOR_MM, allow_negative_numbers = true)]
     pub max_connector_mm: f64,
+    /// Where foreground lines end on the outline, turn from one line's end into another's
+    /// at most this far away, in mm, so both are sewn once; 0 sews them out and back.
+    #[arg(long, default_value_t = embroider_stitch::TURN_REACH_MM, allow_negative_numbers = true)]
+    pub turn_reach_mm: f64,
     /// No progress and no summary.
     #[arg(short, long)]
     pub quiet: bool,
@@ -247,7 +251,8 @@ impl ConvertArgs {
             .with_palette(palette)
             .with_max_threads(self.max_threads)
             .with_background_angle_deg(self.background_angle)
-            .with_max_connector_mm(self.max_connector_mm);
+            .with_max_connector_mm(self.max_connector_mm)
+            .with_turn_reach_mm(self.turn_reach_mm);
         validate(&params, &self.design.display().to_string())?;
         Ok(params)
     }

@@ -156,7 +156,8 @@ impl LiveDesign {
         let resolve = old.trade_off != params.trade_off
             || old.plan != params.plan
             || old.layer != params.layer
-            || old.max_connector_mm != params.max_connector_mm;
+            || old.max_connector_mm != params.max_connector_mm
+            || old.turn_reach_mm != params.turn_reach_mm;
         let catalogue = if threads {
             params.palette.catalogue()?
         } else {

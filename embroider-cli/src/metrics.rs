@@ -245,6 +245,9 @@ pub struct LayerReport {
     /// `connector_length_mm` over the thread of the path before stitch planning (connectors
     /// plus lines), 0 for an empty layer.
     pub connector_share: f64,
+    /// Turns at the outline taken (`--turn-reach-mm`): each joins two lines' ends so both
+    /// are sewn once; 0 for a background or when sewing out and back cost less.
+    pub turns: usize,
     /// Trims inside the layer: where `--max-connector-mm` cut the path or a part of the
     /// region no connector reaches began.
     pub trims: usize,
@@ -279,6 +282,7 @@ impl LayerReport {
             connectors: 0,
             longest_connector_mm: 0.0,
             connector_share: 0.0,
+            turns: 0,
             trims: 0,
             jumps: 0,
             stitch_lengths: StitchHistogram::default(),
@@ -296,6 +300,7 @@ impl LayerReport {
             self.connector_share = joined.connector_length_mm / path_mm;
         }
         self.jumps = joined.jumps;
+        self.turns = joined.turns;
     }
 }
 

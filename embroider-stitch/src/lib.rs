@@ -59,8 +59,8 @@ pub use formats::{
 };
 #[cfg(feature = "join")]
 pub use join::{
-    ACROSS_FACTOR, ACROSS_WEIGHT, JoinEdge, JoinEdgeKind, JoinParams, JoinedPath, join_lines,
-    join_lines_with,
+    ACROSS_FACTOR, ACROSS_WEIGHT, JoinEdge, JoinEdgeKind, JoinParams, JoinedPath,
+    TURN_ACROSS_WEIGHT, TURN_REACH_MM, join_lines, join_lines_with,
 };
 pub use plan::{LayerParams, PlanParams, add_layer, plan_stitches};
 #[cfg(feature = "preview")]

@@ -249,6 +249,63 @@ proptest! {
     }
 }
 
+/// Wavy near-vertical lines `spacing` apart across the rectangle `[0, w] x [0, h]`, each from
+/// the bottom edge to the top one (its ends on the outline), vertices every `step` mm.
+fn outline_to_outline(w: f64, h: f64, spacing: f64, step: f64, wave: f64) -> Vec<Vec<Point>> {
+    let mut out = Vec::new();
+    let mut x = spacing;
+    while x < w - spacing {
+        let n = (h / step).ceil().max(2.0) as usize;
+        out.push(
+            (0..=n)
+                .map(|i| {
+                    let y = h * i as f64 / n as f64;
+                    pt(x + wave * (0.4 * y + x).sin(), y)
+                })
+                .collect(),
+        );
+        x += spacing;
+    }
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, rng_seed: RngSeed::Fixed(0x7E12), ..ProptestConfig::default() })]
+
+    /// Lines from outline to outline turn into each other at the outline: one path that
+    /// stays inside and visits every vertex, most lines sewn once, the same as the walk
+    /// without turns where turns are off.
+    #[test]
+    fn lines_ending_on_the_outline_turn_there(
+        w in 5.0f64..30.0,
+        h in 15.0f64..30.0,
+        spacing in 0.3f64..0.5,
+        step in 0.3f64..1.0,
+        wave in 0.0f64..0.1,
+    ) {
+        let region = Region::new(vec![pt(0.0, 0.0), pt(w, 0.0), pt(w, h), pt(0.0, h)]).unwrap();
+        let lines = outline_to_outline(w, h, spacing, step, wave);
+        prop_assume!(lines.len() >= 2);
+        let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        check_joined(&region, &lines, &j, false, 0.0);
+        prop_assert_eq!(j.jumps, 0);
+        prop_assert!(j.turns >= 1 && j.turns < lines.len(), "{} turns", j.turns);
+        let line_len: f64 = lines
+            .iter()
+            .flat_map(|l| l.windows(2).map(|w| (w[1] - w[0]).norm()))
+            .sum();
+        prop_assert!(j.line_length_mm <= 1.2 * line_len, "{} of {line_len}", j.line_length_mm);
+        let off = JoinParams::default().with_turn_reach_mm(0.0);
+        let k = join_lines(&region, &lines, &alpha, &off).unwrap();
+        check_joined(&region, &lines, &k, false, 0.0);
+        prop_assert_eq!(k.turns, 0);
+        prop_assert!(j.line_length_mm + j.connector_length_mm
+            < k.line_length_mm + k.connector_length_mm);
+        let again = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+        prop_assert_eq!(&again, &j);
+    }
+}
+
 /// A path of gentle bends (at most 0.15 rad per vertex, a radius above 2 mm) with occasional
 /// sharp corners and turn-arounds; every segment at least the corner minimum (0.45 mm), below
 /// which corners are cut (docs/stitching.md).

@@ -227,6 +227,12 @@ pub struct PipelineParams {
     /// ([`JoinParams::max_connector_mm`](embroider_stitch::JoinParams::max_connector_mm)).
     /// 0 never cuts. Default: [`MAX_CONNECTOR_MM`].
     pub max_connector_mm: f64,
+    /// Where the foreground's lines end on the outline, its path may turn from one line's
+    /// end into another's at most this far away, in mm, so that both are sewn once
+    /// ([`JoinParams::turn_reach_mm`](embroider_stitch::JoinParams::turn_reach_mm)).
+    /// 0 never turns: every line off the single route is sewn out and back. Default:
+    /// [`TURN_REACH_MM`](embroider_stitch::TURN_REACH_MM).
+    pub turn_reach_mm: f64,
 }
 
 /// The default [`PipelineParams::max_connector_mm`]: 0, never cut (measured in
@@ -253,6 +259,7 @@ impl Default for PipelineParams {
             layer: LayerParams::default(),
             memory_budget_bytes: MEMORY_BUDGET_BYTES,
             max_connector_mm: MAX_CONNECTOR_MM,
+            turn_reach_mm: embroider_stitch::TURN_REACH_MM,
         }
     }
 }
@@ -273,6 +280,7 @@ embroider_core::setters!(non_const PipelineParams {
     with_layer => layer: LayerParams,
     with_memory_budget_bytes => memory_budget_bytes: u64,
     with_max_connector_mm => max_connector_mm: f64,
+    with_turn_reach_mm => turn_reach_mm: f64,
 });
 
 impl PipelineParams {
@@ -300,6 +308,7 @@ impl PipelineParams {
         self.layer.validate()?;
         require_positive("memory_budget_bytes", self.memory_budget_bytes as f64)?;
         require_range("max_connector_mm", self.max_connector_mm, 0.0, 1000.0)?;
+        require_range("turn_reach_mm", self.turn_reach_mm, 0.0, 1000.0)?;
         Ok(())
     }
 }

@@ -759,7 +759,8 @@ pub(crate) fn join_layer<A: DensityField + ?Sized>(
         // lines leave the cover thinner (feather region-3 dE00_lin 3.03 -> 3.27,
         // docs/stitching.md).
         .with_single_route(name == "foreground")
-        .with_max_connector_mm(params.max_connector_mm);
+        .with_max_connector_mm(params.max_connector_mm)
+        .with_turn_reach_mm(params.turn_reach_mm);
     Ok(match tri {
         Some(tri) => join_lines_with(region, lines, tri, den, &join)?,
         None => join_lines(region, lines, den, &join)?,

@@ -5,12 +5,16 @@
 //! (paper Figure 8) with the cost `w = |p_j^l - p_i^k| / alpha(m)` of paper section 3.5,
 //! `m` the connector's midpoint. Connectors that would leave the region are not candidates.
 //! A minimum spanning tree (Kruskal, deterministic tie-breaking) is walked depth first, so
-//! every tree edge is sewn twice, out and back, as the paper says.
+//! every tree edge is sewn twice, out and back, as the paper says; with
+//! [`JoinParams::single_route`] the route from the walk's start to its end is sewn once
+//! (`walk.rs`), and lines that end on the outline may turn into each other there so that
+//! more of them lie on that route ([`JoinParams::turn_reach_mm`], `turns.rs`).
 
 use along::{along_candidates, tangents};
 use bridges::{bridge_components, nearest};
 use embroider_core::internals::{require_positive, require_range};
 use embroider_core::{DensityField, LineTriangulation, Point, Region, triangulate_lines};
+use turns::{turn_candidates, turns_on_route, walk_cost};
 use walk::traverse;
 
 use crate::Error;
@@ -21,6 +25,7 @@ mod bridges;
 mod grid;
 #[cfg(test)]
 mod tests;
+mod turns;
 mod walk;
 
 pub use bridges::admissible;
@@ -78,11 +83,29 @@ pub struct JoinParams {
     /// new one starts (a jump in [`JoinedPath::jumps_before`]; the layer ties off and trims
     /// there). 0 never cuts. Default: 0 (measured in `docs/stitching.md`).
     pub max_connector_mm: f64,
+    /// With [`JoinParams::single_route`]: where lines end on the outline, the route may
+    /// turn from one line's end into another's at most this far away (mm), so that lines
+    /// running side by side from outline to outline are each sewn once instead of out and
+    /// back, as a fill turns at its border. The layer is walked with and without the turns
+    /// and the turns kept only when the walk costs less: all its thread, plus
+    /// [`TURN_ACROSS_WEIGHT`] times the thread its connectors lay across the lines.
+    /// 0 never turns. Default: [`TURN_REACH_MM`].
+    pub turn_reach_mm: f64,
 }
+
+/// The default [`JoinParams::turn_reach_mm`]: 3 mm, about the foreground's widest line
+/// spacing in the evaluation designs (measured in `docs/stitching.md`).
+pub const TURN_REACH_MM: f64 = 3.0;
 
 /// The default [`JoinParams::across_factor`]: 5, measured on the feather and the eagle
 /// (`docs/stitching.md`; 3 and 10 do worse).
 pub const ACROSS_FACTOR: f64 = 5.0;
+
+/// How much more a millimetre of thread across the lines weighs than one along them when
+/// the walks with and without turns are compared ([`JoinParams::turn_reach_mm`]): 20,
+/// measured (`docs/stitching.md`; at 5 the eagle's beak takes turns and its thread off the
+/// flow rises from 3.5 to 4.7 %).
+pub const TURN_ACROSS_WEIGHT: f64 = 20.0;
 
 /// The default [`JoinParams::across_weight`], measured on the feather and the eagle
 /// (`docs/stitching.md`).
@@ -105,6 +128,7 @@ embroider_core::setters!(JoinParams {
     with_along_cone_deg => along_cone_deg: f64,
     with_along_reach_mm => along_reach_mm: f64,
     with_max_connector_mm => max_connector_mm: f64,
+    with_turn_reach_mm => turn_reach_mm: f64,
 });
 
 impl JoinParams {
@@ -120,6 +144,7 @@ impl JoinParams {
         along_cone_deg: 25.0,
         along_reach_mm: 4.0,
         max_connector_mm: 0.0,
+        turn_reach_mm: TURN_REACH_MM,
     };
 
     /// Rejects NaN, zero and negative values.
@@ -129,6 +154,7 @@ impl JoinParams {
         require_positive("max_bridge_candidates", self.max_bridge_candidates as f64)?;
         require_range("across_weight", self.across_weight, 0.0, 1000.0)?;
         require_range("max_connector_mm", self.max_connector_mm, 0.0, 1e6)?;
+        require_range("turn_reach_mm", self.turn_reach_mm, 0.0, 1000.0)?;
         require_range("across_factor", self.across_factor, 1.0, 1000.0)?;
         require_range("along_cone_deg", self.along_cone_deg, 1.0, 89.0)?;
         require_range("along_reach_mm", self.along_reach_mm, 0.01, 1000.0)?;
@@ -204,6 +230,9 @@ pub struct JoinedPath {
     pub jumps: usize,
     /// Cross edges of the triangulation left out because they would leave the region.
     pub rejected_connectors: usize,
+    /// Turns at the outline in the tree (see [`JoinParams::turn_reach_mm`]); 0 when the
+    /// walk without them cost less.
+    pub turns: usize,
 }
 
 impl JoinedPath {
@@ -284,9 +313,46 @@ where
         .collect();
 
     let (candidates, rejected) = candidates(region, lines, tri, &pos, &line_of, density, params);
-    let (mut tree, mut uf) = spanning_tree(lines, n, &candidates);
+    let root = match params.entry {
+        Some(e) => nearest(&pos, e, |_| true).unwrap_or(0),
+        None => 0,
+    };
+    let mut path = walk_tree(region, lines, &pos, &candidates, &[], root, params);
+    if params.single_route && params.turn_reach_mm > 0.0 {
+        let turns = turn_candidates(region, lines, params.turn_reach_mm);
+        let turns = if turns.is_empty() {
+            turns
+        } else {
+            let free_start = params.entry.is_none();
+            turns_on_route(lines, &pos, &candidates, &turns, root, free_start)
+        };
+        if !turns.is_empty() {
+            let turned = walk_tree(region, lines, &pos, &candidates, &turns, root, params);
+            let tangent = tangents(lines);
+            let cost = |p: &JoinedPath| walk_cost(p, &tangent, &line_of, TURN_ACROSS_WEIGHT);
+            if cost(&turned) < cost(&path) {
+                path = turned;
+            }
+        }
+    }
+    path.rejected_connectors = rejected;
+    Ok(path)
+}
+
+/// The spanning tree of `turns` (each line end taking at most one) then `candidates`,
+/// bridged, cut at [`JoinParams::max_connector_mm`] and walked from `root`.
+fn walk_tree(
+    region: &Region,
+    lines: &[Vec<Point>],
+    pos: &[Point],
+    candidates: &[(f64, u32, u32)],
+    turns: &[(f64, u32, u32)],
+    root: u32,
+    params: &JoinParams,
+) -> JoinedPath {
+    let (mut tree, mut uf, turned) = spanning_tree(lines, pos.len(), candidates, turns);
     let components = uf.sets;
-    let bridges = bridge_components(region, &pos, &mut uf, &mut tree, params);
+    let bridges = bridge_components(region, pos, &mut uf, &mut tree, params);
 
     if params.max_connector_mm > 0.0 {
         tree.retain(|e| {
@@ -294,12 +360,8 @@ where
                 || (pos[e.b as usize] - pos[e.a as usize]).norm() <= params.max_connector_mm
         });
     }
-    let root = match params.entry {
-        Some(e) => nearest(&pos, e, |_| true).unwrap_or(0),
-        None => 0,
-    };
     let mut path = traverse(
-        &pos,
+        pos,
         &tree,
         root,
         params.single_route,
@@ -312,11 +374,11 @@ where
             path.longest_connector_mm = path.longest_connector_mm.max(len);
         }
     }
+    path.turns = turned;
     path.tree = tree;
     path.components = components;
     path.bridges = bridges;
-    path.rejected_connectors = rejected;
-    Ok(path)
+    path
 }
 
 /// The candidate connectors sorted by cost, and how many of the triangulation's cross
@@ -389,13 +451,15 @@ fn candidates<A: DensityField + ?Sized>(
 }
 
 /// Kruskal: the streamline segments first (cost 0, they never form a cycle), then the
+/// `turns` in order with each vertex taking at most one (see [`turns`]), then the
 /// connectors in cost order; returns the tree (a forest when the candidates do not connect
-/// every line) and its union-find.
+/// every line), its union-find and the number of turns taken.
 fn spanning_tree(
     lines: &[Vec<Point>],
     n: usize,
     candidates: &[(f64, u32, u32)],
-) -> (Vec<JoinEdge>, UnionFind) {
+    turns: &[(f64, u32, u32)],
+) -> (Vec<JoinEdge>, UnionFind, usize) {
     // Kruskal: streamline segments first (cost 0, they never form a cycle), then connectors.
     let mut uf = UnionFind::new(n);
     let mut tree = Vec::with_capacity(n);
@@ -411,6 +475,21 @@ fn spanning_tree(
         }
         start += line.len() as u32;
     }
+    let mut turned = vec![false; if turns.is_empty() { 0 } else { n }];
+    let mut taken = 0;
+    for &(_, a, b) in turns {
+        let (ia, ib) = (a as usize, b as usize);
+        if !turned[ia] && !turned[ib] && uf.union(a, b) {
+            turned[ia] = true;
+            turned[ib] = true;
+            taken += 1;
+            tree.push(JoinEdge {
+                a,
+                b,
+                kind: JoinEdgeKind::Connector,
+            });
+        }
+    }
     for &(_, a, b) in candidates {
         if uf.union(a, b) {
             tree.push(JoinEdge {
@@ -420,7 +499,7 @@ fn spanning_tree(
             });
         }
     }
-    (tree, uf)
+    (tree, uf, taken)
 }
 
 fn check_finite_lines(lines: &[Vec<Point>]) -> Result<(), Error> {

@@ -217,3 +217,77 @@ fn entry_and_mismatch() {
     let empty = join_lines(&region, &[], &alpha, &JoinParams::default()).unwrap();
     assert!(empty.points.is_empty());
 }
+
+/// Vertical lines across a 10 mm square, `n` of them `spacing` apart, each from the top
+/// edge to the bottom one in 0.5 mm steps.
+fn outline_to_outline(n: usize, spacing: f64) -> Vec<Vec<Point>> {
+    (0..n)
+        .map(|k| {
+            let x = 1.0 + k as f64 * spacing;
+            (0..=20).map(|i| pt(x, 0.5 * i as f64)).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn lines_from_outline_to_outline_turn_at_it_and_are_sewn_once() {
+    let region = square(10.0);
+    let lines = outline_to_outline(8, 1.0);
+    let alpha = |_: Point| Some(1.0);
+    let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+    assert_eq!(j.jumps, 0);
+    // Each of the 7 connectors is a turn one vertex in from the ends, alternating top and
+    // bottom: every line is sewn once.
+    assert_eq!(j.turns, 7);
+    assert_eq!(j.connectors, 7);
+    // Each line once, less the stubs at its ends that are sewn out and back: at most one
+    // 0.5 mm stub at each end of each line.
+    assert!(
+        j.line_length_mm >= 80.0 && j.line_length_mm <= 80.0 + 8.0 * 2.0 * 0.5 + 1e-9,
+        "{}",
+        j.line_length_mm
+    );
+    for w in j.points.windows(2) {
+        assert!(admissible(&region, w[0], w[1]), "{w:?}");
+    }
+    let mut seen = [false; 8 * 21];
+    for &v in &j.vertices {
+        seen[v as usize] = true;
+    }
+    assert!(seen.iter().all(|&s| s), "every vertex is sewn");
+
+    // Without turns the rungs the tree picks make most lines excursions, out and back.
+    let no_turns = JoinParams::default().with_turn_reach_mm(0.0);
+    let k = join_lines(&region, &lines, &alpha, &no_turns).unwrap();
+    assert_eq!(k.turns, 0);
+    assert!(
+        k.line_length_mm > 1.5 * j.line_length_mm,
+        "{}",
+        k.line_length_mm
+    );
+}
+
+#[test]
+fn turns_are_not_taken_when_they_cost_more_than_they_save() {
+    // Two short lines 2.5 mm apart: a turn saves little doubled thread and lays 2.5 mm
+    // across the flow; the walk without it is kept.
+    let region = square(10.0);
+    let lines = vec![
+        (0..=4)
+            .map(|i| pt(1.0, 0.25 * i as f64))
+            .collect::<Vec<_>>(),
+        (0..=4).map(|i| pt(3.5, 0.25 * i as f64)).collect(),
+    ];
+    let alpha = |_: Point| Some(0.4);
+    let j = join_lines(&region, &lines, &alpha, &JoinParams::default()).unwrap();
+    assert_eq!(j.turns, 0);
+    assert_eq!(j.jumps, 0);
+}
+
+#[test]
+fn turn_reach_is_validated() {
+    for bad in [-1.0, f64::NAN, 1e9] {
+        let p = JoinParams::default().with_turn_reach_mm(bad);
+        assert!(p.validate().is_err(), "{bad}");
+    }
+}

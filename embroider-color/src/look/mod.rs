@@ -11,13 +11,16 @@
 //!    the pipeline uses 1 mm), summarised as weighted colour bins ([`Samples`]);
 //! 2. the predicted error of a pair: every sample reproduced by the coverage `t` in
 //!    `[0, 1]` that the two threads need (the least-squares projection in linear light,
-//!    which is what is sewn), scored in CIEDE2000, averaged with the pixel weights;
+//!    cheap enough for the search), scored in CIEDE2000, averaged with the pixel weights;
 //! 3. the search over a palette ([`RegionLook::menu`]): single threads, an all-pairs
 //!    search over a shortlist, then alternating refinement over the whole palette;
-//! 4. the tone for the chosen pair ([`RegionLook::tone`]), so `alpha = t / b` sews the
-//!    amount of each thread that reproduces the picture.
+//! 4. the tone for the chosen pair ([`RegionLook::tone`]): per pixel, the coverage whose
+//!    blend looks nearest in CIEDE2000, so `alpha = t / b` sews the amount of each thread
+//!    that comes closest to the picture.
 //!
 //! Details, measurements and the defaults' evidence: `docs/color.md`.
+
+use std::collections::HashMap;
 
 use crate::color::{Color, srgb_to_linear_lut};
 use crate::error::Error;
@@ -40,8 +43,8 @@ mod tests;
 use blur::masked_blur;
 use cielab::{ciede2000, lab};
 use samples::{
-    FINE_LEVELS, MAX_REFINE_SAMPLES, MAX_SEARCH_SAMPLES, SEARCH_LEVELS, Samples, coverage, dot3,
-    sub3,
+    BlendTable, FINE_LEVELS, MAX_REFINE_SAMPLES, MAX_SEARCH_SAMPLES, SEARCH_LEVELS, Samples,
+    coverage, dot3, sub3,
 };
 
 /// Parameters of the look-based thread choice.
@@ -315,19 +318,107 @@ impl RegionLook {
         }))
     }
 
-    /// The share `t` of `fg` over `bg` at every pixel: the coverage that reproduces the
-    /// pixel's (denoised, blurred) colour with the two threads mixed in linear light,
-    /// clipped to `[0, 1]`. The grid has the layout of
+    /// The share `t` of `fg` over `bg` at every pixel: the coverage in `[0, 1]` whose
+    /// blend of the two threads, mixed in linear light, looks nearest the pixel's
+    /// (denoised, blurred) colour in CIEDE2000. Pixels on the line between the threads get
+    /// the coverage that reproduces them; for the others, the least-squares coverage in
+    /// linear light would weigh a dark shortfall as nearly nothing, and the eye does not
+    /// (docs/color.md, "Coverage by the eye"). The grid has the layout of
     /// [`RegionTone::tone`](crate::RegionTone::tone) (pixel units, the region's box plus
-    /// 2 nodes on every side, a ring of neighbour means, NaN beyond). The mean `t` is
-    /// [`Prediction::foreground_share`].
+    /// 2 nodes on every side, a ring of neighbour means, NaN beyond). Its mean is close to
+    /// [`Prediction::foreground_share`], which the thread search predicts with the
+    /// least-squares coverage (within 0.03 on the evaluation designs).
     pub fn tone(&self, bg: Color, fg: Color) -> ScalarGrid {
-        let b = bg.linear;
-        let d = sub3(&fg.linear, &b);
-        let dd = dot3(&d, &d);
-        let tone_of = |c: &[f32; 3]| coverage(&c.map(f64::from), &b, &d, dd);
+        let table = BlendTable::new(&bg.linear, &fg.linear);
+        // The nearest coverage is a smooth function of the colour: found once at each
+        // corner of the colour cells the region's pixels fall in, as its departure from
+        // the least-squares coverage, interpolated trilinearly for each pixel and finished
+        // by a short descent from there (every step a function of the pixel alone).
+        let inside = self.colors.iter().zip(self.mask.inside());
+        let mut corners: Vec<u32> = inside
+            .filter(|(_, s)| **s)
+            .flat_map(|(c, _)| ToneCell::of(c).corners())
+            .collect();
+        corners.sort_unstable();
+        corners.dedup();
+        let shift: HashMap<u32, f64> = corners
+            .iter()
+            .map(|&k| {
+                let c = ToneCell::vertex(k);
+                (k, table.nearest(&c, &lab(c)) - table.projection(&c))
+            })
+            .collect();
+        let tone_of = |c: &[f32; 3]| {
+            let cell = ToneCell::of(c);
+            // Every corner of a mask pixel's cell is in `shift`.
+            let dt = cell.interpolate(|k| shift.get(&k).copied().unwrap_or(0.0));
+            let lin = c.map(f64::from);
+            // The interpolation misses by up to 0.03 where the nearest coverage meets 0 or
+            // 1 (a kink): a few table steps, which the short descent takes back.
+            table.nearest_from(&lab(lin), table.projection(&lin) + dt)
+        };
         let threads = par::threads_for(self.mask.width() as usize * self.mask.height() as usize);
         tone_grid(&self.mask, threads, |k| tone_of(&self.colors[k]))
+    }
+}
+
+/// Cells per channel of [`RegionLook::tone`]'s interpolation, on the square root of
+/// linear light (cells about 0.5 to 1.5 CIEDE2000 wide).
+const TONE_CELLS: u32 = 64;
+
+/// The colour cell a pixel falls in and its place inside it, for [`RegionLook::tone`].
+struct ToneCell {
+    /// Lower corner, per channel, in `0..TONE_CELLS`.
+    q: [u32; 3],
+    /// Place inside the cell, per channel, in `[0, 1]`.
+    f: [f64; 3],
+}
+
+impl ToneCell {
+    fn of(c: &[f32; 3]) -> ToneCell {
+        let n = f64::from(TONE_CELLS);
+        let mut q = [0u32; 3];
+        let mut f = [0.0f64; 3];
+        for k in 0..3 {
+            let s = (f64::from(c[k]).max(0.0).sqrt() * n).min(n);
+            let lo = (s as u32).min(TONE_CELLS - 1);
+            q[k] = lo;
+            f[k] = s - f64::from(lo);
+        }
+        ToneCell { q, f }
+    }
+
+    /// The key of vertex `(a, b, c)` of the grid.
+    fn key(a: u32, b: u32, c: u32) -> u32 {
+        let m = TONE_CELLS + 1;
+        (a * m + b) * m + c
+    }
+
+    /// The keys of the cell's eight corners.
+    fn corners(&self) -> impl Iterator<Item = u32> + use<> {
+        let q = self.q;
+        (0..8u32).map(move |i| Self::key(q[0] + (i & 1), q[1] + (i >> 1 & 1), q[2] + (i >> 2)))
+    }
+
+    /// The colour (linear light) of vertex `key`.
+    fn vertex(key: u32) -> [f64; 3] {
+        let m = TONE_CELLS + 1;
+        let v = |q: u32| (f64::from(q) / f64::from(TONE_CELLS)).powi(2);
+        [v(key / (m * m)), v(key / m % m), v(key % m)]
+    }
+
+    /// The trilinear interpolation of `value` at the corners.
+    fn interpolate(&self, value: impl Fn(u32) -> f64) -> f64 {
+        let (q, f) = (self.q, self.f);
+        let mut sum = 0.0;
+        for i in 0..8u32 {
+            let bit = |k: u32| (i >> k) & 1;
+            let w: f64 = (0..3)
+                .map(|k| if bit(k as u32) == 1 { f[k] } else { 1.0 - f[k] })
+                .product();
+            sum += w * value(Self::key(q[0] + bit(0), q[1] + bit(1), q[2] + bit(2)));
+        }
+        sum
     }
 }
 

@@ -221,6 +221,115 @@ impl Mix {
     }
 }
 
+/// The blend of two threads tabulated in CIE L\*a\*b\* at [`BlendTable::STEPS`] + 1
+/// coverages, to find the coverage whose colour is nearest a pixel's in CIEDE2000
+/// ([`BlendTable::nearest`]).
+pub(super) struct BlendTable {
+    mix: Mix,
+    lab: Vec<[f64; 3]>,
+}
+
+impl BlendTable {
+    /// Table steps: 1/256 of coverage (then refined by a parabola), far below the sewn
+    /// coverage's own error (`cov_mae_img` 0.01 to 0.07).
+    pub(super) const STEPS: usize = 256;
+
+    /// The blend of `b` and `f` (linear light).
+    pub(super) fn new(b: &[f64; 3], f: &[f64; 3]) -> BlendTable {
+        let mix = Mix::new(b, f);
+        let lab = (0..=Self::STEPS)
+            .map(|i| mix.lab(i as f64 / Self::STEPS as f64))
+            .collect();
+        BlendTable { mix, lab }
+    }
+
+    /// The coverage of `c` by least squares in linear light, not clipped.
+    #[inline]
+    pub(super) fn projection(&self, c: &[f64; 3]) -> f64 {
+        let m = &self.mix;
+        if m.dd <= 1e-12 {
+            return 0.0;
+        }
+        dot3(&sub3(c, &m.b), &m.d) / m.dd
+    }
+
+    /// The coverage `t` in `[0, 1]` whose blend is nearest colour `c` (linear light;
+    /// `c_lab` its L\*a\*b\*) in CIEDE2000: the best of the least-squares coverage and
+    /// every 16th entry of the table (CIEDE2000 along a blend can have more than one
+    /// dip), a descent from there in halving steps, then the vertex of the parabola
+    /// through the best entry and its two neighbours. The least-squares coverage weighs
+    /// errors in linear light, where dark colours count for little; the eye (and
+    /// `dE00_lin`) does not (docs/color.md, "Coverage by the eye").
+    pub(super) fn nearest(&self, c: &[f64; 3], c_lab: &[f64; 3]) -> f64 {
+        const COARSE: usize = 16;
+        let n = Self::STEPS;
+        let m = &self.mix;
+        if m.dd <= 1e-12 {
+            return 0.0;
+        }
+        let e = |i: usize| ciede2000(c_lab, &self.lab[i]);
+        let mut i = (coverage(c, &m.b, &m.d, m.dd) * n as f64).round() as usize;
+        let mut ei = e(i);
+        for j in (0..=n).step_by(COARSE) {
+            let ej = e(j);
+            if ej < ei {
+                (i, ei) = (j, ej);
+            }
+        }
+        self.descend(c_lab, i, ei, COARSE / 2)
+    }
+
+    /// [`BlendTable::nearest`] from coverage `t`, a guess within a few table steps: a
+    /// descent from there one entry at a time, then the parabola.
+    pub(super) fn nearest_from(&self, c_lab: &[f64; 3], t: f64) -> f64 {
+        if self.mix.dd <= 1e-12 {
+            return 0.0;
+        }
+        let i = (t.clamp(0.0, 1.0) * Self::STEPS as f64).round() as usize;
+        self.descend(c_lab, i, ciede2000(c_lab, &self.lab[i]), 1)
+    }
+
+    /// From table entry `i` (error `ei`), steps of `step` entries while the error falls,
+    /// then of half as many, down to 1; then the vertex of the parabola through the best
+    /// entry and its neighbours (whose errors the last steps found).
+    fn descend(&self, c_lab: &[f64; 3], mut i: usize, mut ei: f64, mut step: usize) -> f64 {
+        let n = Self::STEPS;
+        let e = |i: usize| ciede2000(c_lab, &self.lab[i]);
+        let (mut left, mut right) = (f64::NAN, f64::NAN);
+        while step >= 1 {
+            loop {
+                if i >= step {
+                    let ej = e(i - step);
+                    left = ej;
+                    if ej < ei {
+                        (i, ei) = (i - step, ej);
+                        continue;
+                    }
+                }
+                if i + step <= n {
+                    let ej = e(i + step);
+                    right = ej;
+                    if ej < ei {
+                        (i, ei) = (i + step, ej);
+                        continue;
+                    }
+                }
+                break;
+            }
+            step /= 2;
+        }
+        let mut off = 0.0;
+        if i > 0 && i < n {
+            // At step 1 the loop ended having tried both neighbours of `i`.
+            let den = left - 2.0 * ei + right;
+            if den > 1e-12 {
+                off = (0.5 * (left - right) / den).clamp(-0.5, 0.5);
+            }
+        }
+        ((i as f64 + off) / n as f64).clamp(0.0, 1.0)
+    }
+}
+
 /// The coverage `t` in `[0, 1]` of `b + t d` that comes closest to `c` in linear light.
 #[inline]
 pub(super) fn coverage(c: &[f64; 3], b: &[f64; 3], d: &[f64; 3], dd: f64) -> f64 {

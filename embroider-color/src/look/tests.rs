@@ -219,3 +219,105 @@ fn pruned_pair_errors_are_the_full_ones() {
     all.truncate(12);
     assert_eq!(look.scored_shortlist(&pal, &by_single), all);
 }
+
+/// A deterministic stream of numbers in `[0, 1)`.
+fn unit_stream(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1);
+        ((state >> 33) as f64) / f64::from(1u32 << 31)
+    }
+}
+
+#[test]
+fn nearest_coverage_is_the_perceptual_minimum() {
+    // Random pairs, and colours near their blend (a random coverage moved off the line by
+    // up to 0.15 per channel): never worse than the least-squares coverage, and within
+    // 0.02 dE00 of the best of 1001 coverages.
+    let mut next = unit_stream(11);
+    let (mut worse_than_grid, mut better_than_projection) = (0, 0);
+    for _ in 0..500 {
+        let (b, f) = ([next(), next(), next()], [next(), next(), next()]);
+        let t0 = next();
+        let c: [f64; 3] = std::array::from_fn(|k| {
+            (b[k] + t0 * (f[k] - b[k]) + 0.3 * (next() - 0.5)).clamp(0.0, 1.0)
+        });
+        let c_lab = lab(c);
+        let table = BlendTable::new(&b, &f);
+        let mix = |t: f64| lab(std::array::from_fn(|k| b[k] + t * (f[k] - b[k])));
+        let t = table.nearest(&c, &c_lab);
+        assert!((0.0..=1.0).contains(&t));
+        let e = ciede2000(&c_lab, &mix(t));
+        let e_ls = ciede2000(&c_lab, &mix(table.projection(&c).clamp(0.0, 1.0)));
+        assert!(e <= e_ls + 1e-6, "{e} > {e_ls}");
+        better_than_projection += usize::from(e < e_ls - 0.1);
+        let grid = (0..=1000)
+            .map(|i| ciede2000(&c_lab, &mix(f64::from(i) / 1000.0)))
+            .fold(f64::INFINITY, f64::min);
+        worse_than_grid += usize::from(e > grid + 0.02);
+    }
+    assert!(
+        worse_than_grid <= 5,
+        "{worse_than_grid} of 500 off the minimum"
+    );
+    // The point of it: off the line between the threads, it often looks nearer.
+    assert!(better_than_projection >= 100, "{better_than_projection}");
+}
+
+#[test]
+fn tone_is_the_nearest_coverage_by_the_eye() {
+    // A smooth image whose colours lie off the line between the two threads: every pixel's
+    // tone is the nearest coverage of its own colour (interpolated from the corners of
+    // colour cells), and many differ from the least-squares coverage.
+    let (w, h) = (48u32, 32u32);
+    let img = RgbImage::from_fn(w, h, |x, y| {
+        let u = f64::from(x) / f64::from(w - 1);
+        let v = f64::from(y) / f64::from(h - 1);
+        Rgb([
+            (20.0 + 200.0 * u) as u8,
+            (10.0 + 60.0 * v + 40.0 * u) as u8,
+            (60.0 + 120.0 * u * v) as u8,
+        ])
+    });
+    let region = square(0.0, 0.0, f64::from(w), f64::from(h));
+    let tone = ToneParams {
+        bilateral: None,
+        ..ToneParams::default()
+    };
+    let look = RegionLook::new(
+        &img,
+        &region,
+        &tone,
+        &LookParams::default().with_blur_px(0.0),
+    )
+    .unwrap();
+    let (bg, fg) = (
+        Color::from_srgb8([30, 20, 40]),
+        Color::from_srgb8([230, 120, 150]),
+    );
+    let grid = look.tone(bg, fg);
+    let table = BlendTable::new(&bg.linear, &fg.linear);
+    let (mut max_diff, mut moved, mut off) = (0.0f64, 0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let c = look.colors[(y * w + x) as usize].map(f64::from);
+            let want = table.nearest(&c, &lab(c));
+            let got = grid
+                .sample(pt(f64::from(x) + 0.5, f64::from(y) + 0.5))
+                .unwrap();
+            max_diff = max_diff.max((got - want).abs());
+            off += usize::from((got - want).abs() > 0.005);
+            moved += usize::from((want - table.projection(&c).clamp(0.0, 1.0)).abs() > 0.02);
+        }
+    }
+    // Where the nearest coverage meets 0 or 1 it has a kink, which the interpolation
+    // rounds off: a handful of pixels, by less than 0.03.
+    assert!(max_diff < 0.03, "{max_diff}");
+    assert!(
+        off * 100 <= (w * h) as usize,
+        "{off} pixels off by more than 0.005"
+    );
+    assert!(moved > 100, "{moved}");
+}

@@ -247,10 +247,7 @@ impl BlendTable {
     #[inline]
     pub(super) fn projection(&self, c: &[f64; 3]) -> f64 {
         let m = &self.mix;
-        if m.dd <= 1e-12 {
-            return 0.0;
-        }
-        dot3(&sub3(c, &m.b), &m.d) / m.dd
+        projection(c, &m.b, &m.d, m.dd)
     }
 
     /// The coverage `t` in `[0, 1]` whose blend is nearest colour `c` (linear light;
@@ -333,10 +330,16 @@ impl BlendTable {
 /// The coverage `t` in `[0, 1]` of `b + t d` that comes closest to `c` in linear light.
 #[inline]
 pub(super) fn coverage(c: &[f64; 3], b: &[f64; 3], d: &[f64; 3], dd: f64) -> f64 {
+    projection(c, b, d, dd).clamp(0.0, 1.0)
+}
+
+/// [`coverage`] before clipping to `[0, 1]` (0 when the two threads are one colour).
+#[inline]
+fn projection(c: &[f64; 3], b: &[f64; 3], d: &[f64; 3], dd: f64) -> f64 {
     if dd <= 1e-12 {
         return 0.0;
     }
-    (dot3(&sub3(c, b), d) / dd).clamp(0.0, 1.0)
+    dot3(&sub3(c, b), d) / dd
 }
 
 /// `a - b`.
